@@ -1,0 +1,68 @@
+"""Headless frames of a simulation with PyBullet's TinyRenderer (CPU, no display) → PNG and GIF.
+
+The camera is fixed in the palm frame, so frames of runs at any palm inclination look alike.
+Files are written atomically: a half-written picture never replaces a good one.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pybullet as pb
+from PIL import Image
+
+from hand.simulation import HandSimulation
+
+DEFAULT_EYE_PALM = np.array([0.16, -0.20, 0.20])
+DEFAULT_TARGET_PALM = np.array([0.0, 0.03, 0.025])
+
+
+def render_frame(sim: HandSimulation, width: int = 480, height: int = 360,
+                 eye_palm: np.ndarray = DEFAULT_EYE_PALM, target_palm: np.ndarray = DEFAULT_TARGET_PALM) -> np.ndarray:
+    """An RGB image (height, width, 3) of the scene, seen from a camera fixed to the palm."""
+    origin, palm = sim.palm_pose_world()
+    eye = origin + palm.apply(eye_palm)
+    target = origin + palm.apply(target_palm)
+    up = palm.apply([0.0, 0.0, 1.0])
+    view = sim.client.computeViewMatrix(list(eye), list(target), list(up))
+    projection = sim.client.computeProjectionMatrixFOV(fov=40, aspect=width / height, nearVal=0.01, farVal=2.0)
+    _, _, rgba, _, _ = sim.client.getCameraImage(width, height, view, projection, renderer=pb.ER_TINY_RENDERER,
+                                                 lightDirection=list(palm.apply([0.3, -0.4, 1.0])), shadow=0)
+    return np.asarray(rgba, np.uint8).reshape(height, width, 4)[:, :, :3]
+
+
+def _atomic_target(path: Path) -> tuple[int, str]:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
+
+
+def save_png(image: np.ndarray, path: str | Path) -> None:
+    path = Path(path)
+    fd, tmp = _atomic_target(path)
+    os.close(fd)
+    try:
+        Image.fromarray(image).save(tmp, format="PNG")
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
+def save_gif(frames: list[np.ndarray], path: str | Path, fps: float = 10.0) -> None:
+    """An animated GIF; a shared adaptive palette keeps it small."""
+    if not frames:
+        raise ValueError("no frames to write")
+    path = Path(path)
+    fd, tmp = _atomic_target(path)
+    os.close(fd)
+    try:
+        images = [Image.fromarray(f).quantize(colors=64, method=Image.Quantize.MEDIANCUT) for f in frames]
+        images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
+                       duration=round(1000 / fps), loop=0, optimize=True)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)

@@ -1,0 +1,133 @@
+"""Scenes: bodies composed into a task. The cube in the hand, and free-motion sampling.
+
+The cube scene is the paper's Fig. 1a: a cube held between the thumb and the middle and ring
+fingers from a fixed initial inflation. The grasp is formed the way an operator would: the cube is
+held in place (gravity off) while the hand inflates to the initial actuation, then let go.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from hand.simulation import HandSimulation, Pose
+from hand.spec import DEFAULT_HAND, HandSpec
+
+CUBE = "cube"
+PLASTIC_DENSITY_KG_M3 = 660.0  # a 4.5 cm cube then weighs 60 g, as in the paper
+
+INITIAL_GRASP: dict[str, float] = {
+    "middle.proximal": 0.60,
+    "middle.distal": 0.60,
+    "ring.proximal": 0.60,
+    "ring.distal": 0.60,
+    "thumb.tip": 0.65,
+    "thumb.scaffold.1": 0.20,
+}
+
+
+@dataclass(frozen=True)
+class CubeSceneConfig:
+    """What a sequence file's `scene:` block sets for the cube task."""
+
+    cube_width_m: float = 0.045
+    palm_inclination_deg: float = 0.0
+    disabled_actuators: tuple[str, ...] = ()
+    cube_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)  # perturbation of the start, palm frame
+    cube_yaw_deg: float = 0.0
+    sensor_noise_std: float = 0.0
+    initial_actuation: dict[str, float] = field(default_factory=lambda: dict(INITIAL_GRASP))
+
+    def __post_init__(self) -> None:
+        if not 0.02 <= self.cube_width_m <= 0.07:
+            raise ValueError(f"cube_width_m={self.cube_width_m} is outside 0.02..0.07 m")
+
+
+def initial_actuation_vector(spec: HandSpec, values: dict[str, float]) -> np.ndarray:
+    a = np.zeros(len(spec.actuators))
+    for name, value in values.items():
+        a[spec.actuators.index(name)] = value
+    return a
+
+
+def cube_start_position(width_m: float) -> np.ndarray:
+    """Cube centre in the palm frame, resting on the palm.
+
+    Its far face 1 mm short of the finger roots; a cube too wide for the gap between thumb pad
+    and finger roots rests with its near face 1 mm from the thumb pad, over the finger roots.
+    """
+    thumb_pad_y, finger_root_y = -0.004, 0.049
+    y = finger_root_y - 0.001 - width_m / 2
+    y = max(y, thumb_pad_y + 0.001 + width_m / 2)
+    return np.array([-0.002, y, width_m / 2 + 0.0015])
+
+
+class CubeScene(HandSimulation):
+    """The hand holding a cube; `reset` forms the grasp again, deterministically for a seed."""
+
+    def __init__(self, config: CubeSceneConfig = CubeSceneConfig(), spec: HandSpec = DEFAULT_HAND,
+                 seed: int | None = 0):
+        super().__init__(spec, config.palm_inclination_deg, gravity=True,
+                         sensor_noise_std=config.sensor_noise_std, seed=seed)
+        self.config = config
+        for name in config.disabled_actuators:
+            self.disable(name)
+        self.reset(seed)
+
+    def reset(self, seed: int | None = None) -> None:
+        super().reset(seed)
+        cfg = self.config
+        width = cfg.cube_width_m
+        mass = PLASTIC_DENSITY_KG_M3 * width**3
+        position = cube_start_position(width) + np.asarray(cfg.cube_offset_m)
+        rotation = Rotation.from_euler("z", cfg.cube_yaw_deg, degrees=True)
+        self.add_box(CUBE, (width, width, width), mass, position, rotation)
+        self.form_grasp()
+
+    def form_grasp(self, close_s: float = 1.5, settle_s: float = 1.0) -> None:
+        """Close the hand on the cube with gravity into the palm, then turn the palm as configured.
+
+        Like an operator who sets the cube on the palm-up hand: the thumb pushes it along the
+        palm until the fingers stop it, whatever its width. Only then does gravity take its true
+        direction for the configured palm inclination.
+        """
+        self.set_gravity_palm(np.array([0.0, 0.0, -9.81]))
+        self.command(initial_actuation_vector(self.spec, self.config.initial_actuation))
+        self.advance(close_s)
+        self.client.setGravity(0.0, 0.0, -9.81)
+        self.advance(settle_s)
+        self.time_s = 0.0
+        self.start_pose = self.object_pose(CUBE)
+
+    def cube_pose(self) -> Pose:
+        return self.object_pose(CUBE)
+
+
+def free_motion_samples(spec: HandSpec, actuators: list[str], levels: int = 9,
+                        settle_s: float = 0.6) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+    """(actuation, sensors) pairs of the hand with no object over a dense grid per actuator group.
+
+    Actuators of one chain (a finger's two compartments) are sampled jointly, on a levels×levels
+    grid, since both bend the same sensors; the grid is walked in a serpentine so each sample
+    starts from its neighbour's equilibrium. Gravity is on: the free model is what the hand does
+    with nothing touching it, in the palm-up pose.
+    """
+    sim = HandSimulation(spec, gravity=True)
+    try:
+        grid = np.linspace(0.0, 1.0, levels)
+        if len(actuators) == 1:
+            points = [(g,) for g in grid]
+        else:
+            points = [(g1, g2) for i, g1 in enumerate(grid) for g2 in (grid if i % 2 == 0 else grid[::-1])]
+        index = [spec.actuators.index(a) for a in actuators]
+        for point in points:
+            a = np.zeros(len(spec.actuators))
+            a[index] = point
+            sim.command(a)
+            sim.advance(settle_s)
+            yield a, sim.read()
+    finally:
+        sim.close()

@@ -1,0 +1,263 @@
+"""The simulated hand as a Plant: PyBullet world, chamber torques, sensors, faults.
+
+One `HandSimulation` owns one PyBullet client in DIRECT mode. Every physics sub-step it reads
+all joint angles and velocities, computes chamber torques (`hand/pneumatics.py`) minus the joints'
+springs and dampers, and applies them in one `setJointMotorControlArray` call; no PyBullet motor
+holds a joint. The valves move the air masses at a bounded rate between sub-steps.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as pb
+from pybullet_utils.bullet_client import BulletClient
+from scipy.spatial.transform import Rotation
+
+from funnels.plant import PlantFault
+from hand.model import HandModel, build_hand
+from hand.pneumatics import AirMassValves
+from hand.sensors import SensorModel
+from hand.spec import DEFAULT_HAND, HandSpec
+
+HAND_HEIGHT_M = 0.5
+HAND_GROUP, OBJECT_GROUP, WORLD_GROUP = 1, 2, 4
+
+
+@dataclass(frozen=True)
+class Pose:
+    """A pose in the palm frame: position (m) and rotation."""
+
+    position_m: np.ndarray
+    rotation: Rotation
+
+    def euler_deg(self) -> np.ndarray:
+        return self.rotation.as_euler("xyz", degrees=True)
+
+
+def palm_orientation(inclination_deg: float) -> Rotation:
+    """Palm inclination: rotation about the forearm axis (palm y); 0° is palm up."""
+    return Rotation.from_euler("y", inclination_deg, degrees=True)
+
+
+class HandSimulation:
+    """The soft hand in PyBullet. Satisfies `funnels.plant.Plant`; adds what only a simulator knows.
+
+    Objects are added by scenes (`add_box`); they live in the same client.
+    """
+
+    def __init__(self, spec: HandSpec = DEFAULT_HAND, palm_inclination_deg: float = 0.0,
+                 gravity: bool = True, sensor_noise_std: float = 0.0, seed: int | None = 0,
+                 hand_collisions: bool = True):
+        self.spec = spec
+        self.model: HandModel = build_hand(spec)
+        self.actuators = spec.actuators
+        self.sensors = spec.sensors
+        self.palm_inclination_deg = float(palm_inclination_deg) % 360.0
+        self.gravity = gravity
+        self.hand_collisions = hand_collisions
+        self.sensor_model = SensorModel(spec, self.model, sensor_noise_std, seed)
+        self.dt_s = 1.0 / spec.integration.physics_hz
+        layout, stiffness = self.model.layout, self.model.stiffness
+        self._stiffness = stiffness
+        self._damping = np.full(len(stiffness), spec.integration.joint_damping_nms_per_rad)
+        self._damping[[j.kind in ("twist", "lateral") for j in self.model.joints]] *= 0.5
+        self.valves = AirMassValves(layout.vented_air_mass(),
+                                    layout.max_air_mass(spec.pneumatics.max_gauge_pressure_pa, stiffness),
+                                    spec.pneumatics.full_fill_time_s)
+        self._disabled: set[str] = set()
+        self.client = BulletClient(connection_mode=pb.DIRECT)
+        self._urdf_path = self._write_urdf()
+        self.objects: dict[str, int] = {}
+        self.time_s = 0.0
+        self.steps = 0
+        self._build_world()
+
+    # ----------------------------------------------------------------- world
+    def _write_urdf(self) -> str:
+        fd, path = tempfile.mkstemp(suffix=".urdf", prefix="rbo_hand_")
+        with os.fdopen(fd, "w") as f:
+            f.write(self.model.urdf)
+        return path
+
+    def _build_world(self) -> None:
+        c, spec = self.client, self.spec
+        c.resetSimulation()
+        c.setPhysicsEngineParameter(fixedTimeStep=self.dt_s, numSolverIterations=spec.integration.solver_iterations,
+                                    deterministicOverlappingPairs=1, numSubSteps=0)
+        c.setGravity(0.0, 0.0, -9.81 if self.gravity else 0.0)
+        orientation = palm_orientation(self.palm_inclination_deg).as_quat()
+        self.hand = c.loadURDF(self._urdf_path, [0.0, 0.0, HAND_HEIGHT_M], orientation, useFixedBase=True,
+                               flags=pb.URDF_USE_INERTIA_FROM_FILE)
+        names = {c.getJointInfo(self.hand, i)[1].decode(): i for i in range(c.getNumJoints(self.hand))}
+        self._joint_ids = [names[j.name] for j in self.model.joints]
+        self._ft_joint = names["wrist.ft"]
+        c.enableJointForceTorqueSensor(self.hand, self._ft_joint, True)
+        self.link_group = {-1: "wrist"}
+        for i in range(c.getNumJoints(self.hand)):
+            link_name = c.getJointInfo(self.hand, i)[12].decode()
+            self.link_group[i] = self.model.link_groups[link_name]
+        c.setJointMotorControlArray(self.hand, self._joint_ids, pb.VELOCITY_CONTROL,
+                                    forces=[0.0] * len(self._joint_ids))
+        m = spec.materials
+        integ = spec.integration
+        c.changeDynamics(self.hand, -1, linearDamping=integ.link_linear_damping,
+                         angularDamping=integ.link_angular_damping)
+        for link in range(-1, c.getNumJoints(self.hand)):
+            friction = m.palm_friction if self.link_group[link] in ("palm", "wrist") else m.lateral_friction
+            c.changeDynamics(self.hand, link, lateralFriction=friction,
+                             spinningFriction=m.spinning_friction, rollingFriction=m.rolling_friction,
+                             restitution=0.0, contactStiffness=m.contact_stiffness_n_per_m,
+                             contactDamping=m.contact_damping_ns_per_m, frictionAnchor=True)
+            # The hand's links never collide with each other; filtering by group in the broadphase
+            # is far cheaper than PyBullet's own multibody self-collision test.
+            group, mask = (HAND_GROUP, OBJECT_GROUP) if self.hand_collisions else (0, 0)
+            c.setCollisionFilterGroupMask(self.hand, link, group, mask)
+        self.objects = {}
+        self.time_s = 0.0
+        self.steps = 0
+
+    def add_box(self, name: str, size_m: tuple[float, float, float], mass_kg: float,
+                position_palm_m: np.ndarray, rotation_palm: Rotation | None = None,
+                colour: tuple[float, float, float, float] = (0.2, 0.45, 0.85, 1.0)) -> int:
+        """A box object placed in the palm frame."""
+        c, m = self.client, self.spec.materials
+        half = [s / 2 for s in size_m]
+        shape = c.createCollisionShape(pb.GEOM_BOX, halfExtents=half)
+        visual = c.createVisualShape(pb.GEOM_BOX, halfExtents=half, rgbaColor=colour)
+        position, orientation = self.palm_to_world(position_palm_m, rotation_palm or Rotation.identity())
+        body = c.createMultiBody(mass_kg, shape, visual, position, orientation)
+        c.changeDynamics(body, -1, lateralFriction=m.lateral_friction, spinningFriction=m.spinning_friction,
+                         rollingFriction=m.rolling_friction, restitution=0.0, frictionAnchor=True,
+                         linearDamping=0.04, angularDamping=0.04)
+        c.setCollisionFilterGroupMask(body, -1, OBJECT_GROUP, HAND_GROUP | OBJECT_GROUP | WORLD_GROUP)
+        self.objects[name] = body
+        return body
+
+    def remove_object(self, name: str) -> None:
+        self.client.removeBody(self.objects.pop(name))
+
+    def close(self) -> None:
+        if self.client is not None:
+            self.client.disconnect()
+            self.client = None
+        if os.path.exists(self._urdf_path):
+            os.remove(self._urdf_path)
+
+    def __del__(self) -> None:
+        try:
+            self.close()
+        except Exception:  # interpreter shutdown: nothing left to release
+            pass
+
+    # ----------------------------------------------------------------- Plant
+    def reset(self, seed: int | None = None) -> None:
+        """Back to a vented hand with no objects (scenes re-add theirs)."""
+        self.sensor_model.reseed(seed)
+        self._build_world()
+        self.valves.fill(np.zeros(len(self.actuators)))
+        for name in self._disabled:
+            self.valves.disable(self.actuators.index(name))
+
+    def actuation(self) -> np.ndarray:
+        return self.valves.commanded.copy()
+
+    def command(self, actuation: np.ndarray) -> None:
+        actuation = np.asarray(actuation, float)
+        if actuation.shape != (len(self.actuators),):
+            raise ValueError(f"actuation has shape {actuation.shape}, expected ({len(self.actuators)},)")
+        self.valves.command(actuation)
+
+    def read(self) -> np.ndarray:
+        theta, _ = self.joint_state()
+        return self.sensor_model.read(theta)
+
+    def advance(self, seconds: float) -> None:
+        for _ in range(max(1, round(seconds / self.dt_s))):
+            self.step()
+        self.check_penetration()
+
+    # ----------------------------------------------------------------- physics
+    def joint_state(self) -> tuple[np.ndarray, np.ndarray]:
+        states = self.client.getJointStates(self.hand, self._joint_ids)
+        theta = np.fromiter((s[0] for s in states), float, len(states))
+        omega = np.fromiter((s[1] for s in states), float, len(states))
+        return theta, omega
+
+    def step(self) -> None:
+        theta, omega = self.joint_state()
+        if not np.all(np.isfinite(theta)) or not np.all(np.isfinite(omega)):
+            raise PlantFault(f"simulation unstable: non-finite joint state at t={self.time_s:.3f} s")
+        fastest = int(np.argmax(np.abs(omega)))
+        if abs(omega[fastest]) > self.spec.integration.max_joint_speed_rad_s:
+            raise PlantFault(f"simulation unstable: joint {self.model.joints[fastest].name} at "
+                             f"{omega[fastest]:.0f} rad/s at t={self.time_s:.3f} s")
+        torque = (self.model.layout.joint_torques(self.valves.air_mass_kg, theta)
+                  - self._stiffness * theta - self._damping * omega)
+        self.client.setJointMotorControlArray(self.hand, self._joint_ids, pb.TORQUE_CONTROL, forces=torque)
+        self.client.stepSimulation()
+        self.valves.step(self.dt_s)
+        self.time_s += self.dt_s
+        self.steps += 1
+
+    def check_penetration(self) -> None:
+        limit = self.spec.integration.max_penetration_m
+        for name, body in self.objects.items():
+            for point in self.client.getContactPoints(bodyA=body):
+                if point[8] < -limit:
+                    raise PlantFault(f"deep penetration: {name} {-point[8] * 1000:.1f} mm into "
+                                     f"{self.link_group.get(point[4], 'body') if point[2] == self.hand else 'body'}")
+
+    def set_joint_angles(self, theta: np.ndarray) -> None:
+        """Teleport the joints (at rest): scene set-up and tests, never during control."""
+        for jid, value in zip(self._joint_ids, theta, strict=True):
+            self.client.resetJointState(self.hand, jid, float(value), 0.0)
+
+    # ----------------------------------------------------------------- what only a simulator knows
+    def disable(self, actuator: str) -> None:
+        """The actuator stays vented and ignores commands from now on."""
+        self._disabled.add(actuator)
+        self.valves.disable(self.actuators.index(actuator))
+
+    @property
+    def disabled(self) -> tuple[str, ...]:
+        return tuple(sorted(self._disabled))
+
+    def palm_pose_world(self) -> tuple[np.ndarray, Rotation]:
+        return np.array([0.0, 0.0, HAND_HEIGHT_M]), palm_orientation(self.palm_inclination_deg)
+
+    def palm_to_world(self, position_m: np.ndarray, rotation: Rotation) -> tuple[list[float], list[float]]:
+        origin, palm = self.palm_pose_world()
+        return list(origin + palm.apply(position_m)), list((palm * rotation).as_quat())
+
+    def set_gravity_palm(self, gravity_palm: np.ndarray) -> None:
+        """Gravity given in the palm frame (scene set-up)."""
+        self.client.setGravity(*palm_orientation(self.palm_inclination_deg).apply(gravity_palm))
+
+    def object_pose(self, name: str) -> Pose:
+        """The object's pose in the palm frame."""
+        position, quat = self.client.getBasePositionAndOrientation(self.objects[name])
+        origin, palm = self.palm_pose_world()
+        return Pose(palm.inv().apply(np.array(position) - origin), palm.inv() * Rotation.from_quat(quat))
+
+    def contacts(self, name: str) -> dict[str, float]:
+        """Total normal force (N) between the object and each finger group that touches it."""
+        forces: dict[str, float] = {}
+        for point in self.client.getContactPoints(bodyA=self.objects[name], bodyB=self.hand):
+            group = self.link_group[point[4]]
+            forces[group] = forces.get(group, 0.0) + point[9]
+        return forces
+
+    def wrist_wrench(self) -> np.ndarray:
+        """Force (N) and torque (N·m) in the wrist's fixed joint, in the palm frame."""
+        return np.array(self.client.getJointState(self.hand, self._ft_joint)[2])
+
+    def air_mass_kg(self) -> np.ndarray:
+        return self.valves.air_mass_kg.copy()
+
+    def pressures_pa(self) -> np.ndarray:
+        theta, _ = self.joint_state()
+        return self.model.layout.pressure(self.valves.air_mass_kg, theta)

@@ -1,0 +1,205 @@
+"""The simulated RBO Hand 3 as data: every dimension, stiffness and material constant lives here.
+
+Nothing in this module talks to PyBullet. `hand/model.py` builds the body from these numbers,
+`hand/pneumatics.py` turns air masses into torques with them, `hand/sensors.py` reads strains
+from the joint angles they define. Change a number here and the calibration cache (keyed by
+`HandSpec.fingerprint()`) is invalidated by itself.
+
+Frames. The palm frame has its origin at the palm centre, z out of the palm, y towards the
+fingertips, x towards the little finger. Every soft chain is built in a local frame where it points
+along +y and bends about +x, so that positive bend curls it towards its pad (+z).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import asdict, dataclass, field
+
+P_ATM_PA = 101_325.0
+R_AIR_J_PER_KG_K = 287.05
+T_AIR_K = 293.15
+
+
+@dataclass(frozen=True)
+class Pneumatics:
+    """Chamber constants shared by all actuators."""
+
+    max_gauge_pressure_pa: float = 250_000.0  # the paper: the largest air mass reaches 250 kPa in free motion
+    full_fill_time_s: float = 0.4  # valves are not instant: 0 -> m_max takes this long
+    min_volume_fraction: float = 0.2  # a squeezed chamber keeps this fraction of its rest volume
+
+
+@dataclass(frozen=True)
+class SoftChainSpec:
+    """A PneuFlex-style finger: a chain of short silicone links with compliant joints.
+
+    `compartments` gives the number of bend joints of each air chamber, from the base out; the
+    finger has one passive lateral and one passive twist axis at the base of each compartment.
+    """
+
+    name: str
+    mount_xyz: tuple[float, float, float]
+    mount_rpy: tuple[float, float, float]
+    compartments: tuple[int, ...]
+    link_length_m: float
+    width_m: float = 0.018
+    thickness_m: float = 0.014
+    density_kg_m3: float = 1100.0  # silicone (Dragon Skin / Elastosil)
+    bend_stiffness_nm_per_rad: float = 0.35
+    twist_stiffness_nm_per_rad: float = 0.06
+    lateral_stiffness_nm_per_rad: float = 0.10
+    chamber_area_m2: float = 1.2e-4  # effective pressurised area of one chamber's cross-section
+    chamber_arm_m: float = 0.006  # lever from the neutral (strain-limiting) layer to the area's centre
+    chamber_rest_volume_per_link_m3: float = 1.2e-6
+    sensor_offset_m: float = 0.008  # strain sensor distance from the neutral layer
+
+
+@dataclass(frozen=True)
+class BellowsJointSpec:
+    """A fabric bellows driving one rigid revolute joint (thumb scaffold, palm)."""
+
+    name: str  # actuator name, e.g. "thumb.scaffold.1"
+    axis: tuple[float, float, float]  # joint axis in the parent link's frame
+    stiffness_nm_per_rad: float = 0.6
+    area_m2: float = 2.4e-4  # with arm and stiffness: about 1 rad at the largest air mass
+    arm_m: float = 0.010
+    rest_volume_m3: float = 8.0e-6
+    range_rad: tuple[float, float] = (-0.3, 1.8)
+
+
+@dataclass(frozen=True)
+class ThumbSpec:
+    """Thumb: a three-joint scaffold of bellows, a short rigid metacarpal, and a single-chamber soft tip.
+
+    The thumb stands at the wrist end of the palm, opposing middle and ring: its local +y (long
+    axis) is palm +z and its pad (local +z) faces the fingers (palm +y). The scaffold joints,
+    from the base out: flex towards the fingers, swing towards the little finger, roll about the
+    thumb's own axis (which turns a held object about the palm normal).
+    """
+
+    mount_xyz: tuple[float, float, float] = (-0.004, -0.012, 0.0)
+    mount_rpy: tuple[float, float, float] = (1.5707963, 0.0, 3.1415927)
+    scaffold: tuple[BellowsJointSpec, ...] = (
+        BellowsJointSpec("thumb.scaffold.1", axis=(1.0, 0.0, 0.0), range_rad=(-0.3, 1.3)),  # flex
+        BellowsJointSpec("thumb.scaffold.2", axis=(0.0, 0.0, 1.0), range_rad=(-0.3, 1.3)),  # swing
+        BellowsJointSpec("thumb.scaffold.3", axis=(0.0, 1.0, 0.0), range_rad=(-0.3, 1.3)),  # roll
+    )
+    metacarpal_length_m: float = 0.012
+    metacarpal_width_m: float = 0.020
+    tip: SoftChainSpec = field(
+        default_factory=lambda: SoftChainSpec(
+            name="thumb",
+            mount_xyz=(0.0, 0.012, 0.0),
+            mount_rpy=(0.0, 0.0, 0.0),
+            compartments=(6,),
+            link_length_m=0.011,
+            width_m=0.020,
+            thickness_m=0.016,
+            bend_stiffness_nm_per_rad=0.30,
+        )
+    )
+
+
+@dataclass(frozen=True)
+class AbductionSpec:
+    """A bellows between two neighbouring fingers; it spans their base lateral joints."""
+
+    name: str
+    fingers: tuple[str, str]
+    area_m2: float = 1.5e-5  # about 0.3 rad of spread per finger at the largest air mass
+    arm_m: float = 0.008
+    rest_volume_m3: float = 3.0e-6
+
+
+@dataclass(frozen=True)
+class Materials:
+    """Contact and friction: silicone on a plastic cube."""
+
+    lateral_friction: float = 1.0
+    palm_friction: float = 0.4  # the palm's fabric-covered surface is smoother than the silicone fingers
+    spinning_friction: float = 0.002
+    rolling_friction: float = 0.0
+    contact_stiffness_n_per_m: float = 1.0e4  # compliant silicone pads
+    contact_damping_ns_per_m: float = 20.0
+
+
+@dataclass(frozen=True)
+class Integration:
+    """Physics rate and the measures that keep explicit joint springs stable at it.
+
+    Rule measured for this hand (shared/notes): h*omega_max <~ 0.6 and h*lambda_max(M^-1 D) <~ 1.2.
+    The rotational inertia of every soft link is raised to `inertia_floor_kgm2` ("armature"):
+    statics stay exact, only the fast internal modes are slowed, which a 5 Hz controller never sees.
+    """
+
+    physics_hz: float = 120.0
+    solver_iterations: int = 10
+    inertia_floor_kgm2: float = 4.0e-4  # scales with 1/rate²: 1e-4 at 240 Hz
+    joint_damping_nms_per_rad: float = 0.016
+    link_angular_damping: float = 12.0  # 1/s on absolute angular velocity: damps the slow modes
+    link_linear_damping: float = 0.5
+    max_joint_speed_rad_s: float = 60.0  # beyond this the simulation is unstable: PlantFault
+    max_penetration_m: float = 0.006
+
+
+@dataclass(frozen=True)
+class HandSpec:
+    """The whole hand. `actuators` and `sensors` fix the order of every vector the plant exchanges."""
+
+    palm_size_m: tuple[float, float, float] = (0.090, 0.100, 0.022)
+    palm_mass_kg: float = 0.25
+    fingers: tuple[SoftChainSpec, ...] = (
+        SoftChainSpec("index", (-0.030, 0.050, -0.006), (0.0, 0.0, 0.0), (4, 4), 0.0120),
+        SoftChainSpec("middle", (-0.010, 0.050, -0.006), (0.0, 0.0, 0.0), (4, 4), 0.0125),
+        SoftChainSpec("ring", (0.010, 0.050, -0.006), (0.0, 0.0, 0.0), (4, 4), 0.0120),
+        SoftChainSpec("little", (0.030, 0.050, -0.006), (0.0, 0.0, 0.0), (4, 4), 0.0105),
+    )
+    thumb: ThumbSpec = field(default_factory=ThumbSpec)
+    palm_bellows: BellowsJointSpec = BellowsJointSpec(
+        "palm", axis=(0.0, -1.0, 0.0), stiffness_nm_per_rad=1.0, area_m2=2.0e-4, range_rad=(-0.2, 0.8)
+    )
+    palm_hinge_x_m: float = 0.020  # the little-finger side of the palm folds about this line
+    abduction: tuple[AbductionSpec, ...] = (
+        AbductionSpec("abduction.1", ("index", "middle")),
+        AbductionSpec("abduction.2", ("middle", "ring")),
+        AbductionSpec("abduction.3", ("ring", "little")),
+    )
+    pneumatics: Pneumatics = field(default_factory=Pneumatics)
+    materials: Materials = field(default_factory=Materials)
+    integration: Integration = field(default_factory=Integration)
+
+    @property
+    def actuators(self) -> tuple[str, ...]:
+        names: list[str] = []
+        for finger in self.fingers:
+            names += [f"{finger.name}.proximal", f"{finger.name}.distal"]
+        names.append("thumb.tip")
+        names += [joint.name for joint in self.thumb.scaffold]
+        names.append(self.palm_bellows.name)
+        names += [bellows.name for bellows in self.abduction]
+        return tuple(names)
+
+    @property
+    def sensors(self) -> tuple[str, ...]:
+        names: list[str] = []
+        for chain in (*self.fingers, self.thumb.tip):
+            names += [f"{chain.name}.strain.{kind}" for kind in STRAIN_KINDS]
+        names += [f"thumb.bend.{i}" for i in range(1, len(self.thumb.scaffold) + 1)]
+        return tuple(names)
+
+    def chain(self, name: str) -> SoftChainSpec:
+        for chain in (*self.fingers, self.thumb.tip):
+            if chain.name == name:
+                return chain
+        raise KeyError(name)
+
+    def fingerprint(self) -> str:
+        """A short hash of every number above: a calibration made for another hand is refused."""
+        text = json.dumps(asdict(self), sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+STRAIN_KINDS = ("proximal", "distal", "twist", "lateral")
+
+DEFAULT_HAND = HandSpec()
