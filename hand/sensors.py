@@ -67,3 +67,21 @@ class SensorModel:
         if self.noise_std > 0:
             s = s + self.rng.normal(0.0, self.noise_std, size=s.shape)
         return s
+
+
+def nominal_ranges(spec: HandSpec, model: HandModel) -> np.ndarray:
+    """Each sensor's nominal span, to judge what a "large" or "small" change is.
+
+    Bend strains and scaffold bends: from vented to the largest air mass in free motion (no
+    gravity); twist and lateral strains: ±0.3 rad on each of the chain's passive knots.
+    """
+    G = sensor_matrix(spec, model)
+    layout, k = model.layout, model.stiffness
+    vented = layout.vented_air_mass()
+    full = layout.max_air_mass(spec.pneumatics.max_gauge_pressure_pa, k)
+    span = np.abs(G @ (layout.free_joint_angles(full, k) - layout.free_joint_angles(vented, k)))
+    passive = np.array([j.kind in ("twist", "lateral") for j in model.joints], float) * 0.6
+    for i, name in enumerate(spec.sensors):
+        if name.endswith((".twist", ".lateral")):
+            span[i] = np.abs(G[i]) @ passive
+    return span

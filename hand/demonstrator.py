@@ -1,0 +1,88 @@
+"""The operator who demonstrates a skill: moves the object while the hand's actuation is held.
+
+The operator's grip is a force-limited fixed constraint between the object and the world, whose
+target pose is moved smoothly (minimum-jerk) from the start pose over `over_s`; a push is a
+constant external force instead. Afterwards the operator lets go and the hand settles, deformed:
+the last Δs of that is the skill's target (`funnels/demo.py`). Motions are given in the palm frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as pb
+from scipy.spatial.transform import Rotation
+
+from hand.simulation import HandSimulation
+
+AXES = {"x": np.array([1.0, 0.0, 0.0]), "y": np.array([0.0, 1.0, 0.0]), "z": np.array([0.0, 0.0, 1.0])}
+
+
+@dataclass(frozen=True)
+class Demonstration:
+    """One operator motion, in the palm frame. Exactly one of translate, rotate, push is non-zero."""
+
+    translate_m: float = 0.0
+    rotate_deg: float = 0.0
+    push_n: float = 0.0
+    axis: str = "x"
+    over_s: float = 2.0
+    settle_s: float = 0.6
+    grip_force_n: float = 20.0
+
+    def __post_init__(self) -> None:
+        if self.axis not in AXES:
+            raise ValueError(f"axis must be one of x, y, z, not {self.axis!r}")
+        if sum(v != 0.0 for v in (self.translate_m, self.rotate_deg, self.push_n)) != 1:
+            raise ValueError("a demonstration moves the object one way: give one of translate_m, rotate_deg, push_n")
+        if self.over_s <= 0:
+            raise ValueError("over_s must be positive")
+
+
+def minimum_jerk(t: float) -> float:
+    """0 → 1 over t ∈ [0, 1] with zero velocity and acceleration at both ends."""
+    t = min(max(t, 0.0), 1.0)
+    return t**3 * (10 - 15 * t + 6 * t**2)
+
+
+def demonstrate(sim: HandSimulation, obj: str, demo: Demonstration) -> list[np.ndarray]:
+    """Run the demonstration with the actuation held; returns the sensor readings, one per 0.1 s.
+
+    The operator holds the object at the end pose for `settle_s` so the hand settles there; the
+    last reading is taken then, still held (it is the skill's target). Then the operator lets go.
+    """
+    held = sim.actuation()
+    body = sim.objects[obj]
+    client = sim.client
+    start = sim.object_pose(obj)
+    axis = AXES[demo.axis]
+    readings: list[np.ndarray] = []
+    n_steps = round(demo.over_s / sim.dt_s)
+    every = max(1, round(0.1 / sim.dt_s))
+    grip = None
+    if demo.push_n == 0.0:
+        position, orientation = sim.palm_to_world(start.position_m, start.rotation)
+        grip = client.createConstraint(body, -1, -1, -1, pb.JOINT_FIXED, [0, 0, 0], [0, 0, 0], position,
+                                       childFrameOrientation=orientation)
+        client.changeConstraint(grip, position, orientation, maxForce=demo.grip_force_n)
+    _, palm = sim.palm_pose_world()
+    n_hold = round(demo.settle_s / sim.dt_s)
+    for k in range(1, n_steps + n_hold + 1):
+        s = minimum_jerk(k / n_steps)
+        if grip is not None:
+            position_m = start.position_m + axis * demo.translate_m * s
+            rotation = Rotation.from_rotvec(axis * np.radians(demo.rotate_deg) * s) * start.rotation
+            world_position, world_orientation = sim.palm_to_world(position_m, rotation)
+            client.changeConstraint(grip, world_position, world_orientation, maxForce=demo.grip_force_n)
+        else:
+            client.applyExternalForce(body, -1, list(palm.apply(axis * demo.push_n)),
+                                      client.getBasePositionAndOrientation(body)[0], pb.WORLD_FRAME)
+        sim.command(held)
+        sim.step()
+        if k % every == 0 or k == n_steps + n_hold:
+            readings.append(sim.read())
+    if grip is not None:
+        client.removeConstraint(grip)
+    sim.advance(0.2)
+    return readings

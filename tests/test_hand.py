@@ -1,0 +1,174 @@
+"""The simulated hand: air-mass equilibria, sensors, contact with the cube, grasp, determinism."""
+
+import numpy as np
+import pybullet as pb
+import pytest
+
+from funnels.plant import Plant, PlantFault
+from hand.demonstrator import Demonstration, demonstrate
+from hand.scenes import CUBE, CubeScene, CubeSceneConfig, initial_actuation_vector
+from hand.sensors import nominal_ranges
+from hand.simulation import HandSimulation
+from hand.spec import DEFAULT_HAND
+
+FINGERS = ("index", "middle", "ring", "little", "thumb")
+
+
+def _settled(sim: HandSimulation, a: np.ndarray, seconds: float = 4.0) -> np.ndarray:
+    sim.command(a)
+    sim.advance(seconds)
+    return sim.joint_state()[0]
+
+
+def test_hand_is_a_plant_with_the_named_actuators_and_sensors():
+    sim = HandSimulation()
+    assert isinstance(sim, Plant)
+    assert sim.actuators == (
+        "index.proximal", "index.distal", "middle.proximal", "middle.distal", "ring.proximal",
+        "ring.distal", "little.proximal", "little.distal", "thumb.tip", "thumb.scaffold.1",
+        "thumb.scaffold.2", "thumb.scaffold.3", "palm", "abduction.1", "abduction.2", "abduction.3")
+    assert len(sim.sensors) == 23 and "ring.strain.twist" in sim.sensors and "thumb.bend.3" in sim.sensors
+    sim.close()
+
+
+@pytest.mark.parametrize("finger", FINGERS)
+def test_free_pose_is_set_by_air_mass_alone(finger):
+    """From vented and from full, the same air mass settles to the same pose (1e-3 rad)."""
+    names = [a for a in DEFAULT_HAND.actuators if a.startswith(f"{finger}.")]
+    a = np.zeros(len(DEFAULT_HAND.actuators))
+    a[[DEFAULT_HAND.actuators.index(n) for n in names[:2]]] = 0.45
+    joints = [i for i, j in enumerate(HandSimulation().model.joints) if j.chain == finger and j.kind == "bend"]
+    poses = []
+    for start in (0.0, 1.0):
+        sim = HandSimulation()
+        sim.valves.fill(np.full(len(a), start))
+        poses.append(_settled(sim, a)[joints])
+        sim.close()
+    assert np.abs(poses[0] - poses[1]).max() < 1e-3
+    assert poses[0].sum() > 0.5  # it did bend
+
+
+def test_push_at_fixed_air_mass_bends_the_finger_and_it_returns():
+    sim = HandSimulation()
+    a = np.zeros(len(sim.actuators))
+    a[sim.actuators.index("ring.proximal")] = 0.4
+    rest = _settled(sim, a)
+    tip = sim._joint_ids[sim.model.joint_index("ring.bend.8")]
+    pressure_before = sim.pressures_pa()[sim.actuators.index("ring.proximal")]
+    for _ in range(round(1.5 / sim.dt_s)):
+        sim.client.applyExternalForce(sim.hand, tip, [0, 0, -0.3], [0, 0, 0], pb.LINK_FRAME)
+        sim.step()
+    pushed = sim.joint_state()[0]
+    assert np.abs(pushed - rest).max() > 0.05
+    assert sim.pressures_pa()[sim.actuators.index("ring.proximal")] != pytest.approx(pressure_before, rel=1e-4)
+    back = _settled(sim, a)
+    assert np.abs(back - rest).max() < 1e-3
+    sim.close()
+
+
+def test_every_actuator_moves_its_own_sensors_monotonically_and_disabled_ones_do_not():
+    own = {
+        "index.proximal": "index.strain.proximal", "middle.distal": "middle.strain.distal",
+        "ring.proximal": "ring.strain.proximal", "ring.distal": "ring.strain.distal",
+        "little.proximal": "little.strain.proximal", "little.distal": "little.strain.distal",
+        "index.distal": "index.strain.distal", "middle.proximal": "middle.strain.proximal",
+        "thumb.tip": "thumb.strain.proximal", "thumb.scaffold.1": "thumb.bend.1",
+        "thumb.scaffold.2": "thumb.bend.2", "thumb.scaffold.3": "thumb.bend.3",
+        "abduction.1": "index.strain.lateral", "abduction.3": "little.strain.lateral",
+    }
+    sim = HandSimulation()
+    for actuator, sensor in own.items():
+        readings = []
+        for level in np.linspace(0.0, 1.0, 5):
+            a = np.zeros(len(sim.actuators))
+            a[sim.actuators.index(actuator)] = level
+            sim.command(a)
+            sim.advance(1.5)
+            readings.append(sim.read()[sim.sensors.index(sensor)])
+        steps = np.diff(readings) * np.sign(readings[-1] - readings[0])
+        assert np.all(steps > 1e-4), (actuator, readings)  # strictly monotonic
+    # the palm bellows has no sensor on the real hand: its joint must still move monotonically
+    palm_angles = []
+    for level in (0.0, 0.5, 1.0):
+        a = np.zeros(len(sim.actuators))
+        a[sim.actuators.index("palm")] = level
+        palm_angles.append(_settled(sim, a, 1.5)[sim.model.joint_index("palm")])
+    assert np.all(np.diff(palm_angles) > 0.05)
+    sim.disable("ring.proximal")
+    before = sim.read()
+    a = np.zeros(len(sim.actuators))
+    a[sim.actuators.index("ring.proximal")] = 1.0
+    sim.command(a)
+    sim.advance(1.0)
+    assert sim.actuation()[sim.actuators.index("ring.proximal")] == 0.0
+    assert abs(sim.read()[sim.sensors.index("ring.strain.proximal")] - before[sim.sensors.index("ring.strain.proximal")]) < 1e-6
+    sim.close()
+
+
+def test_cube_deforms_the_fingers_it_touches_and_no_others():
+    scene = CubeScene()
+    touching = set(scene.contacts(CUBE)) - {"palm"}
+    assert {"thumb", "ring"} <= touching and not touching & {"index", "little"}
+    free = HandSimulation()
+    free.command(initial_actuation_vector(DEFAULT_HAND, scene.config.initial_actuation))
+    free.advance(4.0)
+    scene.advance(2.0)
+    diff = np.abs(scene.read() - free.read()) / nominal_ranges(DEFAULT_HAND, scene.model)
+    for finger in FINGERS:
+        rows = [i for i, n in enumerate(scene.sensors) if n.startswith(f"{finger}.strain.")]
+        if finger in touching:
+            assert diff[rows].max() > 0.05, (finger, diff[rows])
+        else:
+            assert diff[rows].max() < 0.001, (finger, diff[rows])
+    scene.close()
+    free.close()
+
+
+@pytest.mark.parametrize("inclination", [0.0, 90.0, 180.0, 270.0])
+def test_initial_grasp_holds_the_cube_for_ten_seconds(inclination):
+    scene = CubeScene(CubeSceneConfig(palm_inclination_deg=inclination))
+    start = scene.cube_pose().position_m
+    scene.advance(10.0)
+    assert np.linalg.norm(scene.cube_pose().position_m - start) < 0.005
+    assert "thumb" in scene.contacts(CUBE)
+    scene.close()
+
+
+def test_demonstrated_rotation_twists_the_ring_finger_and_translation_strains_it():
+    ranges = nominal_ranges(DEFAULT_HAND, HandSimulation().model)
+    twist = DEFAULT_HAND.sensors.index("ring.strain.twist")
+    scene = CubeScene()
+    before = scene.read()
+    after = demonstrate(scene, CUBE, Demonstration(rotate_deg=20.0, axis="z"))[-1]
+    assert abs(after[twist] - before[twist]) > 0.1 * ranges[twist]
+    scene.close()
+    scene = CubeScene()
+    before = scene.read()
+    after = demonstrate(scene, CUBE, Demonstration(translate_m=0.01, axis="x"))[-1]
+    ring = [i for i, n in enumerate(DEFAULT_HAND.sensors) if n.startswith("ring.strain.")]
+    assert np.max(np.abs(after[ring] - before[ring]) / ranges[ring]) > 0.03
+    assert scene.cube_pose().position_m[0] - scene.start_pose.position_m[0] > 0.004  # it really moved
+    scene.close()
+
+
+def test_same_seed_same_sensor_trajectory_bit_for_bit():
+    def run() -> np.ndarray:
+        scene = CubeScene(CubeSceneConfig(sensor_noise_std=1e-4), seed=7)
+        rng = np.random.default_rng(3)
+        out = []
+        for _ in range(10):
+            scene.command(np.clip(scene.actuation() + rng.uniform(-0.05, 0.05, 16), 0, 1))
+            scene.advance(0.2)
+            out.append(scene.read())
+        scene.close()
+        return np.array(out)
+
+    np.testing.assert_array_equal(run(), run())
+
+
+def test_runaway_joint_raises_a_plant_fault_with_a_reason():
+    sim = HandSimulation()
+    sim.client.resetJointState(sim.hand, sim._joint_ids[0], 0.0, 500.0)
+    with pytest.raises(PlantFault, match="unstable"):
+        sim.advance(0.1)
+    sim.close()
