@@ -1,0 +1,226 @@
+"""One funnel skill's feedback loop as a tick-driven state machine (Sec. IV and Fig. 4 of the paper).
+
+Each `tick()` is one control period: it reads the plant, decides, commands the next actuation and
+returns. The caller lets the plant advance; nothing here steps a simulation, so the same loop runs
+on the simulator, an analytic plant or a real hand.
+
+    entry check ─▶ choose Jacobian ─▶ (probe, 2n+1 ticks) ─▶ step a ← a − α·Jᵀe ─▶ ...
+                         ▲                                         │ ‖e‖ did not fall
+                         └── nearest stored one not yet tried, else probe a new one
+
+SUCCESS when ‖e‖ < threshold; FAILURE when the entry condition fails, after `max_jacobians`
+distinct Jacobians without success, after `max_ticks`, or on a plant fault, always with a reason.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from enum import Enum
+
+import numpy as np
+
+from funnels.deformation import FreeMotionModel, Normaliser
+from funnels.jacobian import ProbeRun, deformation_jacobian
+from funnels.memory import FunnelMemory
+from funnels.plant import Plant, PlantFault
+
+
+class Status(Enum):
+    RUNNING = "RUNNING"
+    SUCCESS = "SUCCESS"
+    FAILURE = "FAILURE"
+
+
+@dataclass(frozen=True)
+class FunnelSkill:
+    """What a funnel skill names. `target` is raw Δs on `target_dims` (from a demonstration)."""
+
+    name: str
+    target_dims: tuple[str, ...]
+    actuators: tuple[str, ...]
+    target: np.ndarray
+    threshold: float = 0.05  # on ‖e‖ in normalised units
+    max_jacobians: int = 5
+    max_ticks: int = 200
+    probe_amplitude: float = 0.04
+    max_step: float | None = None  # per actuator and tick; default: the probe amplitude
+
+
+def buss_step(J: np.ndarray, e: np.ndarray) -> np.ndarray:
+    """Δa = −α·Jᵀe with Buss's α = ⟨e, JJᵀe⟩/⟨JJᵀe, JJᵀe⟩: the best step along the transpose direction."""
+    g = J.T @ e
+    Jg = J @ g
+    denominator = float(Jg @ Jg)
+    if denominator <= 1e-300:
+        return np.zeros(J.shape[1])
+    return -(float(e @ Jg) / denominator) * g
+
+
+@dataclass
+class Deformation:
+    """Δs and its normalisation for one plant: the free-motion model and the normaliser."""
+
+    free: FreeMotionModel
+    normaliser: Normaliser
+
+    def state(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
+        return self.free.deformation(s, a)
+
+
+@dataclass
+class Event:
+    """Something a log should show: a probe started or ended, a Jacobian was reused, a step."""
+
+    tick: int
+    kind: str  # "probe", "probed", "reused", "switch", "step"
+    jacobian: int | None = None
+    detail: str = ""
+
+
+@dataclass
+class FunnelController:
+    """Runs one skill on one plant. Create one per execution of the skill; `memory` outlives it."""
+
+    plant: Plant
+    skill: FunnelSkill
+    deformation: Deformation
+    memory: FunnelMemory
+    entry: Callable[[], str | None] = lambda: None  # returns a reason when the entry condition fails
+
+    status: Status = field(default=Status.RUNNING, init=False)
+    reason: str = field(default="", init=False)
+    ticks: int = field(default=0, init=False)
+    error: float = field(default=float("nan"), init=False)
+    jacobians_probed: int = field(default=0, init=False)
+    jacobians_reused: int = field(default=0, init=False)
+    events: list[Event] = field(default_factory=list, init=False)
+    errors: list[float] = field(default_factory=list, init=False)
+
+    def __post_init__(self) -> None:
+        sensors, actuators = tuple(self.plant.sensors), tuple(self.plant.actuators)
+        if len(self.skill.target) != len(self.skill.target_dims):
+            raise ValueError(f"skill {self.skill.name}: target has {len(self.skill.target)} values "
+                             f"for {len(self.skill.target_dims)} target dimensions")
+        self._dims = np.array([sensors.index(d) for d in self.skill.target_dims])
+        self._cols = [actuators.index(a) for a in self.skill.actuators]
+        self._target_n = np.asarray(self.skill.target, float) / self.deformation.normaliser.span[self._dims]
+        self._max_step = self.skill.max_step or self.skill.probe_amplitude
+        self._phase = "entry"
+        self._J: np.ndarray | None = None
+        self._jacobian_id: int | None = None
+        self._tried: set[int] = set()
+        self._used = 0
+        self._previous_error: float | None = None
+        self._probe: ProbeRun | None = None
+
+    # ------------------------------------------------------------------ public
+    @property
+    def jacobians_used(self) -> int:
+        return self._used
+
+    def tick(self) -> Status:
+        """One control period. Never blocks, never advances the plant."""
+        if self.status is not Status.RUNNING:
+            return self.status
+        try:
+            self._tick()
+        except PlantFault as fault:
+            self.fail(f"plant fault: {fault.reason}")
+        return self.status
+
+    def fail(self, reason: str) -> None:
+        self.status, self.reason = Status.FAILURE, reason
+
+    def current_error(self) -> np.ndarray:
+        s, a = self.plant.read(), self.plant.actuation()
+        ds = self.deformation.state(s, a)
+        return self.deformation.normaliser.difference(ds)[self._dims] - self._target_n
+
+    # ------------------------------------------------------------------ the machine
+    def _tick(self) -> None:
+        self.ticks += 1
+        s, a = self.plant.read(), self.plant.actuation()
+        ds = self.deformation.state(s, a)
+        e = self.deformation.normaliser.difference(ds)[self._dims] - self._target_n
+        self.error = float(np.linalg.norm(e))
+        self.errors.append(self.error)
+        if self._phase == "entry":
+            reason = self.entry()
+            if reason:
+                self.fail(f"entry condition failed: {reason}")
+                return
+            if self._done(e):
+                return
+            self._choose_jacobian(s, ds, a)
+            return
+        if self._phase == "probe":
+            assert self._probe is not None
+            command = self._probe.tick(s, a)
+            if not self._probe.done:
+                self.plant.command(command)
+                return
+            self._finish_probe(s, ds, a)
+        if self._done(e):
+            return
+        if self.ticks >= self.skill.max_ticks:
+            self.fail(f"out of ticks ({self.skill.max_ticks}) at error {self.error:.3f}")
+            return
+        if self._previous_error is not None and self.error >= self._previous_error:
+            self.events.append(Event(self.ticks, "switch", self._jacobian_id, f"error {self.error:.4f} did not fall"))
+            self._choose_jacobian(s, ds, a)  # steps at once with a stored one, or starts a probe
+            return
+        self._step(a, e)
+
+    def _done(self, e: np.ndarray) -> bool:
+        if self.error < self.skill.threshold:
+            self.status = Status.SUCCESS
+            self.reason = (f"error {self.error:.4f} < {self.skill.threshold} after {self.ticks} ticks, "
+                           f"{self._used} Jacobian(s) ({self.jacobians_probed} probed)")
+            return True
+        return False
+
+    def _choose_jacobian(self, s: np.ndarray, ds: np.ndarray, a: np.ndarray) -> None:
+        """The nearest stored Jacobian not yet tried in this run, else a new probe."""
+        if self._used >= self.skill.max_jacobians:
+            self.fail(f"no progress after {self._used} Jacobians (error {self.error:.4f}, "
+                      f"threshold {self.skill.threshold})")
+            return
+        self._used += 1
+        self._previous_error = None
+        found = self.memory.nearest(s, ds, exclude=self._tried)
+        if found is not None:
+            self._tried.add(found)
+            self._jacobian_id, self._J = found, self.memory.J[found]
+            self.jacobians_reused += 1
+            self.events.append(Event(self.ticks, "reused", found))
+            self._phase = "step"
+            self._step(a, self.deformation.normaliser.difference(ds)[self._dims] - self._target_n)
+            return
+        self._probe = ProbeRun(a, self._cols, self.skill.probe_amplitude)
+        self.events.append(Event(self.ticks, "probe", None, f"{len(self._cols)} actuators ±{self.skill.probe_amplitude}"))
+        self._phase = "probe"
+        self.plant.command(self._probe.tick(s, a))
+
+    def _finish_probe(self, s: np.ndarray, ds: np.ndarray, a: np.ndarray) -> None:
+        assert self._probe is not None
+        probe = self._probe
+        J = deformation_jacobian(probe.ds_da, self.deformation.free.jacobian(probe.base), probe.columns,
+                                 probe.moved, len(self.plant.actuators))
+        self._jacobian_id = self.memory.add(s, ds, J, self.skill.name)
+        self._tried.add(self._jacobian_id)
+        self._J = J
+        self.jacobians_probed += 1
+        self.events.append(Event(self.ticks, "probed", self._jacobian_id))
+        self._phase = "step"
+        self._previous_error = None
+
+    def _step(self, a: np.ndarray, e: np.ndarray) -> None:
+        assert self._J is not None
+        J = self.deformation.normaliser.difference(self._J)[np.ix_(self._dims, self._cols)]
+        da = np.clip(buss_step(J, e), -self._max_step, self._max_step)
+        new = a.copy()
+        new[self._cols] = np.clip(a[self._cols] + da, 0.0, 1.0)
+        self.plant.command(new)
+        self._previous_error = self.error
+        self.events.append(Event(self.ticks, "step", self._jacobian_id, f"|da|={np.abs(da).max():.4f}"))

@@ -1,0 +1,277 @@
+"""Free-motion model, normaliser and the deformation state Δs = s − f_free(a).
+
+The paper (Sec. IV-C, V-C) learns, per actuator, how its sensors read when nothing touches it:
+a small MLP with hidden layers of 5 and 3 tanh units, fitted on densely sampled free motion.
+Here it is fitted with L-BFGS on analytic gradients (no autodiff library needed), and its
+derivative ∂f/∂a, which the Deformation Jacobian subtracts on an actuator's own sensor rows, is
+analytic too.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import minimize
+
+FORMAT_VERSION = 1
+
+
+class ModelFileError(ValueError):
+    """A saved model that cannot be used: corrupt, another version, or fitted on another plant."""
+
+
+@dataclass
+class MLP:
+    """y = W3·tanh(W2·tanh(W1·x̂ + b1) + b2) + b3 on standardised input x̂ and output, as numpy arrays."""
+
+    weights: list[np.ndarray]
+    x_mean: np.ndarray
+    x_std: np.ndarray
+    y_mean: np.ndarray
+    y_std: np.ndarray
+
+    @staticmethod
+    def shapes(n_in: int, hidden: tuple[int, ...], n_out: int) -> list[tuple[int, ...]]:
+        sizes = [n_in, *hidden, n_out]
+        out: list[tuple[int, ...]] = []
+        for a, b in zip(sizes[:-1], sizes[1:], strict=True):
+            out += [(b, a), (b,)]
+        return out
+
+    def _forward(self, x_hat: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
+        """Standardised output and the hidden activations (for the gradients)."""
+        activations = [x_hat]
+        h = x_hat
+        n_layers = len(self.weights) // 2
+        for layer in range(n_layers):
+            W, b = self.weights[2 * layer], self.weights[2 * layer + 1]
+            z = h @ W.T + b
+            h = np.tanh(z) if layer < n_layers - 1 else z
+            activations.append(h)
+        return h, activations
+
+    def predict(self, x: np.ndarray) -> np.ndarray:
+        x = np.atleast_2d(x)
+        y_hat, _ = self._forward((x - self.x_mean) / self.x_std)
+        return y_hat * self.y_std + self.y_mean
+
+    def derivative(self, x: np.ndarray) -> np.ndarray:
+        """∂y/∂x at one input x: shape (n_out, n_in)."""
+        _, acts = self._forward(((np.atleast_2d(x) - self.x_mean) / self.x_std))
+        n_layers = len(self.weights) // 2
+        D = np.eye(self.weights[-2].shape[0])
+        for layer in range(n_layers - 1, -1, -1):
+            W = self.weights[2 * layer]
+            D = D @ W
+            if layer > 0:
+                D = D * (1.0 - acts[layer][0] ** 2)
+        return (self.y_std[:, None] * D) / self.x_std[None, :]
+
+    @classmethod
+    def fit(cls, x: np.ndarray, y: np.ndarray, hidden: tuple[int, ...] = (5, 3), seed: int = 0,
+            restarts: int = 3, max_iter: int = 3000) -> MLP:
+        """Least squares with L-BFGS from a few seeded starts; keeps the best."""
+        x, y = np.atleast_2d(x), np.atleast_2d(y)
+        x_mean, x_std = x.mean(0), np.maximum(x.std(0), 1e-12)
+        y_mean, y_std = y.mean(0), np.maximum(y.std(0), 1e-12)
+        xh, yh = (x - x_mean) / x_std, (y - y_mean) / y_std
+        shapes = cls.shapes(x.shape[1], hidden, y.shape[1])
+        sizes = [int(np.prod(s)) for s in shapes]
+
+        def unpack(theta: np.ndarray) -> list[np.ndarray]:
+            parts, i = [], 0
+            for shape, size in zip(shapes, sizes, strict=True):
+                parts.append(theta[i : i + size].reshape(shape))
+                i += size
+            return parts
+
+        def loss_and_grad(theta: np.ndarray) -> tuple[float, np.ndarray]:
+            net = cls(unpack(theta), x_mean, x_std, y_mean, y_std)
+            out, acts = net._forward(xh)
+            residual = out - yh
+            n = len(xh)
+            loss = 0.5 * float(np.sum(residual**2)) / n
+            grads: list[np.ndarray] = []
+            delta = residual / n
+            n_layers = len(shapes) // 2
+            for layer in range(n_layers - 1, -1, -1):
+                W = net.weights[2 * layer]
+                grads = [delta.T @ acts[layer], delta.sum(0), *grads]
+                if layer > 0:
+                    delta = (delta @ W) * (1.0 - acts[layer] ** 2)
+            return loss, np.concatenate([g.ravel() for g in grads])
+
+        rng = np.random.default_rng(seed)
+        best = None
+        for _ in range(restarts):
+            theta0 = np.concatenate([rng.normal(0.0, 1.0 / np.sqrt(s[-1]), s).ravel() for s in shapes])
+            result = minimize(loss_and_grad, theta0, jac=True, method="L-BFGS-B",
+                              options={"maxiter": max_iter, "gtol": 1e-10, "ftol": 1e-14})
+            if best is None or result.fun < best.fun:
+                best = result
+        assert best is not None
+        return cls(unpack(best.x), x_mean, x_std, y_mean, y_std)
+
+
+@dataclass(frozen=True)
+class FreeGroup:
+    """Actuators whose free motion moves these sensors (a finger's two chambers and its strains)."""
+
+    actuators: tuple[str, ...]
+    sensors: tuple[str, ...]
+
+
+@dataclass
+class FreeMotionModel:
+    """f_free for the whole sensor vector: one MLP per group; ungrouped sensors are constants."""
+
+    actuators: tuple[str, ...]
+    sensors: tuple[str, ...]
+    groups: list[FreeGroup]
+    nets: list[MLP]
+    constants: np.ndarray  # value of every sensor that no group predicts
+    fingerprint: str
+    _index: list[tuple[list[int], list[int]]] = field(default_factory=list, repr=False)
+
+    def __post_init__(self) -> None:
+        self._index = [([self.actuators.index(a) for a in g.actuators], [self.sensors.index(s) for s in g.sensors])
+                       for g in self.groups]
+
+    def predict(self, a: np.ndarray) -> np.ndarray:
+        s = self.constants.copy()
+        for net, (cols, rows) in zip(self.nets, self._index, strict=True):
+            s[rows] = net.predict(a[cols])[0]
+        return s
+
+    def jacobian(self, a: np.ndarray) -> np.ndarray:
+        """∂f/∂a, (n_sensors, n_actuators), non-zero only on each actuator's own sensor rows."""
+        J = np.zeros((len(self.sensors), len(self.actuators)))
+        for net, (cols, rows) in zip(self.nets, self._index, strict=True):
+            J[np.ix_(rows, cols)] = net.derivative(a[cols])
+        return J
+
+    def deformation(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """Δs = s − f_free(a): what contact did to the hand."""
+        return s - self.predict(a)
+
+    # -------------------------------------------------------------- persistence
+    def save(self, path: str | Path) -> None:
+        arrays: dict[str, np.ndarray] = {
+            "version": np.array(FORMAT_VERSION), "kind": np.array("free_motion_model"),
+            "fingerprint": np.array(self.fingerprint), "actuators": np.array(self.actuators),
+            "sensors": np.array(self.sensors), "constants": self.constants,
+            "n_groups": np.array(len(self.groups)),
+        }
+        for g, (group, net) in enumerate(zip(self.groups, self.nets, strict=True)):
+            arrays[f"g{g}_actuators"] = np.array(group.actuators)
+            arrays[f"g{g}_sensors"] = np.array(group.sensors)
+            arrays[f"g{g}_n_weights"] = np.array(len(net.weights))
+            for k, w in enumerate(net.weights):
+                arrays[f"g{g}_w{k}"] = w
+            for name in ("x_mean", "x_std", "y_mean", "y_std"):
+                arrays[f"g{g}_{name}"] = getattr(net, name)
+        atomic_savez(path, arrays)
+
+    @classmethod
+    def load(cls, path: str | Path, fingerprint: str | None = None) -> FreeMotionModel:
+        """Loads and checks a model; `fingerprint` refuses a model fitted on another plant."""
+        data = read_npz(path, "free_motion_model")
+        try:
+            model_print = str(data["fingerprint"])
+            if fingerprint is not None and model_print != fingerprint:
+                raise ModelFileError(f"{path}: free-motion model was fitted on plant {model_print}, "
+                                     f"this plant is {fingerprint}: recalibrate")
+            groups, nets = [], []
+            for g in range(int(data["n_groups"])):
+                groups.append(FreeGroup(tuple(data[f"g{g}_actuators"].tolist()), tuple(data[f"g{g}_sensors"].tolist())))
+                weights = [data[f"g{g}_w{k}"] for k in range(int(data[f"g{g}_n_weights"]))]
+                nets.append(MLP(weights, *(data[f"g{g}_{n}"] for n in ("x_mean", "x_std", "y_mean", "y_std"))))
+            return cls(tuple(data["actuators"].tolist()), tuple(data["sensors"].tolist()), groups, nets,
+                       data["constants"], model_print)
+        except KeyError as missing:
+            raise ModelFileError(f"{path}: free-motion model lacks {missing}") from None
+
+
+def fit_free_model(actuators: tuple[str, ...], sensors: tuple[str, ...], groups: list[FreeGroup],
+                   samples: dict[FreeGroup, tuple[np.ndarray, np.ndarray]], fingerprint: str,
+                   hidden: tuple[int, ...] = (5, 3), seed: int = 0) -> FreeMotionModel:
+    """Fits one MLP per group on its (actuation, full sensor vector) samples."""
+    nets = []
+    constants = None
+    for group in groups:
+        a, s = samples[group]
+        cols = [actuators.index(n) for n in group.actuators]
+        rows = [sensors.index(n) for n in group.sensors]
+        nets.append(MLP.fit(a[:, cols], s[:, rows], hidden, seed))
+        constants = s[0] if constants is None else constants
+    return FreeMotionModel(actuators, sensors, groups, nets,
+                           np.zeros(len(sensors)) if constants is None else constants.copy(), fingerprint)
+
+
+@dataclass
+class Normaliser:
+    """Per-dimension min/max scaling (the paper: "empirically determined minimum and maximum").
+
+    Absolute readings map to (s − lo)/(hi − lo); differences (Δs, Jacobian rows) only scale.
+    Spans below `min_span` are widened to it so a channel that barely moved is not blown up.
+    """
+
+    lo: np.ndarray
+    hi: np.ndarray
+
+    @classmethod
+    def from_data(cls, *arrays: np.ndarray, min_span: float | np.ndarray = 1e-6) -> Normaliser:
+        data = np.vstack([np.atleast_2d(a) for a in arrays])
+        lo, hi = data.min(0), data.max(0)
+        widen = np.maximum(np.asarray(min_span) - (hi - lo), 0.0) / 2
+        return cls(lo - widen, hi + widen)
+
+    def extended(self, *arrays: np.ndarray) -> Normaliser:
+        data = np.vstack([np.atleast_2d(a) for a in arrays])
+        return Normaliser(np.minimum(self.lo, data.min(0)), np.maximum(self.hi, data.max(0)))
+
+    @property
+    def span(self) -> np.ndarray:
+        return self.hi - self.lo
+
+    def absolute(self, s: np.ndarray) -> np.ndarray:
+        return (s - self.lo) / self.span
+
+    def difference(self, ds: np.ndarray) -> np.ndarray:
+        """Scales a difference of readings (Δs, or a Jacobian's rows) to normalised units."""
+        ds = np.asarray(ds)
+        return ds / (self.span if ds.ndim == 1 else self.span[:, None])
+
+
+def atomic_savez(path: str | Path, arrays: dict[str, np.ndarray]) -> None:
+    """np.savez to a temporary file beside `path`, then rename: never a half-written file."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".npz")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            np.savez(f, **arrays)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
+def read_npz(path: str | Path, kind: str) -> dict[str, np.ndarray]:
+    """Reads a versioned .npz of ours fully into memory, or raises ModelFileError saying why."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {k: data[k] for k in data.files}
+    except FileNotFoundError:
+        raise
+    except Exception as error:  # zipfile.BadZipFile, EOFError, ValueError, OSError ...
+        raise ModelFileError(f"{path}: not a readable {kind} file ({type(error).__name__}: {error})") from None
+    if str(arrays.get("kind", "")) != kind:
+        raise ModelFileError(f"{path}: not a {kind} file")
+    if int(arrays.get("version", -1)) != FORMAT_VERSION:
+        raise ModelFileError(f"{path}: {kind} format version {arrays.get('version')}, expected {FORMAT_VERSION}")
+    return arrays

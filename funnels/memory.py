@@ -1,0 +1,110 @@
+"""The funnel: every (s, Δs, J) a skill has probed, and the nearest-neighbour lookup over them.
+
+Sec. V-D of the paper: whenever a Jacobian is probed, the absolute sensor state s and the
+deformation state Δs it was probed at are stored with it; later the Jacobian whose (s, Δs) is
+nearest to the present one is reused. The set tiles the skill's funnel and grows with every run.
+Raw values are stored; lookups use the memory's normaliser, so keys and queries always agree.
+The memory file also keeps the skill's demonstration targets, so one file is one skill.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from funnels.deformation import ModelFileError, Normaliser, atomic_savez, read_npz
+
+KIND = "funnel_memory"
+
+
+@dataclass
+class FunnelMemory:
+    """D = {(s_i, Δs_i, J_i)} for one plant's sensors and actuators. J is ∂Δs/∂a in raw units."""
+
+    sensors: tuple[str, ...]
+    actuators: tuple[str, ...]
+    normaliser: Normaliser
+    s: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    ds: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    J: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 0)))
+    skill: list[str] = field(default_factory=list)  # which skill probed each Jacobian
+    targets: dict[str, np.ndarray] = field(default_factory=dict)  # skill -> target Δs (full vector, raw)
+    fingerprint: str = ""
+    _tree: cKDTree | None = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        n_s, n_a = len(self.sensors), len(self.actuators)
+        if self.s.size == 0:
+            self.s, self.ds, self.J = np.zeros((0, n_s)), np.zeros((0, n_s)), np.zeros((0, n_s, n_a))
+
+    def __len__(self) -> int:
+        return len(self.s)
+
+    def key(self, s: np.ndarray, ds: np.ndarray) -> np.ndarray:
+        """The normalised (s, Δs) point a tuple is found by."""
+        return np.hstack([self.normaliser.absolute(s), self.normaliser.difference(ds)])
+
+    def add(self, s: np.ndarray, ds: np.ndarray, J: np.ndarray, skill: str = "") -> int:
+        self.s = np.vstack([self.s, s[None]])
+        self.ds = np.vstack([self.ds, ds[None]])
+        self.J = np.concatenate([self.J, J[None]])
+        self.skill.append(skill)
+        self._tree = None
+        return len(self) - 1
+
+    def nearest(self, s: np.ndarray, ds: np.ndarray, exclude: set[int] | frozenset[int] = frozenset()) -> int | None:
+        """Index of the stored tuple nearest to (s, Δs), skipping `exclude`; None if none is left."""
+        if len(self) == len(exclude) or len(self) == 0:
+            return None
+        if self._tree is None:
+            keys = np.hstack([self.normaliser.absolute(self.s), self.ds / self.normaliser.span])
+            self._tree = cKDTree(keys)
+        point = self.key(s, ds)
+        k = min(len(self), len(exclude) + 1)
+        _, idx = self._tree.query(point, k=k)
+        for i in np.atleast_1d(idx):
+            if int(i) not in exclude:
+                return int(i)
+        return None
+
+    # -------------------------------------------------------------- persistence
+    def save(self, path: str | Path) -> None:
+        arrays = {
+            "version": np.array(1), "kind": np.array(KIND), "fingerprint": np.array(self.fingerprint),
+            "sensors": np.array(self.sensors), "actuators": np.array(self.actuators),
+            "lo": self.normaliser.lo, "hi": self.normaliser.hi, "s": self.s, "ds": self.ds, "J": self.J,
+            "skill": np.array(self.skill, dtype=str), "target_names": np.array(list(self.targets), dtype=str),
+        }
+        for name, target in self.targets.items():
+            arrays[f"target:{name}"] = target
+        atomic_savez(path, arrays)
+
+    @classmethod
+    def load(cls, path: str | Path, sensors: tuple[str, ...] | None = None,
+             actuators: tuple[str, ...] | None = None, fingerprint: str | None = None) -> FunnelMemory:
+        """Loads and validates; a corrupt or mismatched file is an error, never silently replaced."""
+        data = read_npz(path, KIND)
+        try:
+            memory = cls(tuple(data["sensors"].tolist()), tuple(data["actuators"].tolist()),
+                         Normaliser(data["lo"], data["hi"]), data["s"], data["ds"], data["J"],
+                         list(data["skill"].tolist()),
+                         {str(n): data[f"target:{n}"] for n in data["target_names"].tolist()},
+                         str(data["fingerprint"]))
+        except KeyError as missing:
+            raise ModelFileError(f"{path}: funnel memory lacks {missing}") from None
+        n, n_s, n_a = len(memory.s), len(memory.sensors), len(memory.actuators)
+        if memory.ds.shape != (n, n_s) or memory.J.shape != (n, n_s, n_a) or len(memory.skill) != n \
+                or memory.s.shape != (n, n_s) or memory.normaliser.lo.shape != (n_s,):
+            raise ModelFileError(f"{path}: funnel memory arrays disagree in shape")
+        if not all(np.all(np.isfinite(x)) for x in (memory.s, memory.ds, memory.J)):
+            raise ModelFileError(f"{path}: funnel memory holds non-finite values")
+        if sensors is not None and memory.sensors != tuple(sensors):
+            raise ModelFileError(f"{path}: memory was made for other sensors than this plant's")
+        if actuators is not None and memory.actuators != tuple(actuators):
+            raise ModelFileError(f"{path}: memory was made for other actuators than this plant's")
+        if fingerprint is not None and memory.fingerprint and memory.fingerprint != fingerprint:
+            raise ModelFileError(f"{path}: memory was made on plant {memory.fingerprint}, this is {fingerprint}")
+        return memory

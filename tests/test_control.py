@@ -1,0 +1,228 @@
+"""The control core on analytic plants: Jacobians, the free model, the funnel loop, the memory."""
+
+import numpy as np
+import pytest
+
+from funnels.controller import Deformation, FunnelController, FunnelSkill, Status, buss_step
+from funnels.deformation import MLP, FreeGroup, FreeMotionModel, ModelFileError, Normaliser, fit_free_model
+from funnels.jacobian import BroydenUpdate, ProbeRun, deformation_jacobian
+from funnels.memory import FunnelMemory
+from funnels.plant import AnalyticPlant, linear_plant
+
+
+def no_free_model(plant) -> FreeMotionModel:
+    """A plant with no free motion of its own: f_free ≡ 0, so Δs = s."""
+    return FreeMotionModel(plant.actuators, plant.sensors, [], [], np.zeros(len(plant.sensors)), "analytic")
+
+
+def run(plant, skill, memory=None, free=None, normaliser=None, max_ticks=400):
+    free = free or no_free_model(plant)
+    normaliser = normaliser or Normaliser(np.zeros(len(plant.sensors)), np.ones(len(plant.sensors)))
+    memory = memory if memory is not None else FunnelMemory(plant.sensors, plant.actuators, normaliser)
+    controller = FunnelController(plant, skill, Deformation(free, normaliser), memory)
+    for _ in range(max_ticks):
+        if controller.tick() is not Status.RUNNING:
+            break
+        plant.advance(0.2)
+    return controller, memory
+
+
+def probe(plant, columns, amplitude=0.05):
+    p = ProbeRun(plant.actuation(), columns, amplitude)
+    while not p.done:
+        plant.command(p.tick(plant.read(), plant.actuation()))
+        plant.advance(0.2)
+    return p
+
+
+def test_probed_jacobian_of_a_linear_plant_is_exact():
+    rng = np.random.default_rng(0)
+    J = rng.normal(size=(7, 4))
+    plant = linear_plant(J, offset=rng.normal(size=7), start=np.full(4, 0.5))
+    p = probe(plant, [0, 1, 2, 3])
+    np.testing.assert_allclose(p.ds_da, J, atol=1e-9)
+    assert p.moved.all()
+
+
+def test_probe_at_the_upper_bound_explores_downwards_and_disabled_columns_are_zero():
+    J = np.array([[1.0, 2.0, 3.0], [0.5, -1.0, 4.0]])
+    plant = linear_plant(J, start=np.array([1.0, 0.3, 0.3]))
+    plant.disable("a2")
+    p = probe(plant, [0, 1, 2])
+    np.testing.assert_allclose(p.ds_da[:, :2], J[:, :2], atol=1e-9)
+    assert list(p.moved) == [True, True, False]
+    full = deformation_jacobian(p.ds_da, np.ones((2, 3)), [0, 1, 2], p.moved, 3)
+    np.testing.assert_allclose(full[:, 2], 0.0)
+    np.testing.assert_allclose(full[:, :2], J[:, :2] - 1.0, atol=1e-9)
+
+
+def test_mlp_derivative_matches_finite_differences_and_fits_a_smooth_map():
+    rng = np.random.default_rng(1)
+    x = rng.uniform(0, 1, size=(200, 2))
+    y = np.column_stack([np.tanh(2 * x[:, 0]) + 0.3 * x[:, 1] ** 2, np.sin(x[:, 0] + x[:, 1])])
+    net = MLP.fit(x, y, hidden=(5, 3))
+    test = rng.uniform(0, 1, size=(100, 2))
+    truth = np.column_stack([np.tanh(2 * test[:, 0]) + 0.3 * test[:, 1] ** 2, np.sin(test[:, 0] + test[:, 1])])
+    residual = net.predict(test) - truth
+    assert 1 - np.sum(residual**2) / np.sum((truth - truth.mean(0)) ** 2) > 0.999
+    for point in test[:5]:
+        h = 1e-6
+        numeric = np.column_stack([(net.predict(point + h * e)[0] - net.predict(point - h * e)[0]) / (2 * h)
+                                   for e in np.eye(2)])
+        np.testing.assert_allclose(net.derivative(point), numeric, atol=1e-6)
+
+
+def test_free_model_round_trips_and_refuses_another_plant(tmp_path):
+    rng = np.random.default_rng(2)
+    a = rng.uniform(0, 1, size=(50, 2))
+    s = np.column_stack([a[:, 0] ** 2, a[:, 0] * a[:, 1], np.zeros(50)])
+    group = FreeGroup(("a0", "a1"), ("s0", "s1"))
+    model = fit_free_model(("a0", "a1"), ("s0", "s1", "s2"), [group], {group: (a, s)}, "hand-A")
+    model.save(tmp_path / "free.npz")
+    loaded = FreeMotionModel.load(tmp_path / "free.npz", fingerprint="hand-A")
+    np.testing.assert_array_equal(loaded.predict(a[3]), model.predict(a[3]))
+    np.testing.assert_array_equal(loaded.jacobian(a[3]), model.jacobian(a[3]))
+    assert np.all(model.jacobian(a[3])[2] == 0)  # no group predicts s2
+    with pytest.raises(ModelFileError, match="another|recalibrate"):
+        FreeMotionModel.load(tmp_path / "free.npz", fingerprint="hand-B")
+
+
+def test_error_falls_monotonically_on_a_linear_plant_with_buss_step():
+    rng = np.random.default_rng(3)
+    J = rng.normal(size=(4, 3))
+    plant = linear_plant(J, start=np.full(3, 0.5))
+    target = J @ np.array([0.6, 0.45, 0.55])
+    skill = FunnelSkill("lin", ("s0", "s1", "s2", "s3"), ("a0", "a1", "a2"), target, threshold=1e-3,
+                        max_step=1.0)
+    controller, _ = run(plant, skill)
+    assert controller.status is Status.SUCCESS and controller.jacobians_probed == 1
+    stepping = controller.errors[2 * 3 + 1 - 1:]  # after the 7 ticks of the probe
+    assert np.all(np.diff(stepping) < 0)
+
+
+def test_buss_step_is_the_exact_minimiser_along_the_transpose_direction():
+    J = np.array([[2.0, 0.0], [0.0, 0.5]])
+    e = np.array([1.0, 1.0])
+    da = buss_step(J, e)
+    residuals = [np.linalg.norm(e + J @ (k * da)) for k in (0.9, 1.0, 1.1)]
+    assert residuals[1] < residuals[0] and residuals[1] < residuals[2]
+
+
+def coupled_plant(start):
+    def g(a):
+        return np.array([np.tanh(1.5 * a[0] - 0.5 * a[1]), np.tanh(a[1] + 0.8 * a[0] * a[2]), a[2] ** 2 + 0.3 * a[0]])
+    return AnalyticPlant(("a0", "a1", "a2"), ("s0", "s1", "s2"), g, start)
+
+
+def test_coupled_nonlinear_plant_converges_within_five_jacobians():
+    plant = coupled_plant(np.array([0.2, 0.2, 0.2]))
+    goal = np.array([0.7, 0.6, 0.8])
+    target = coupled_plant(goal).read()
+    skill = FunnelSkill("coupled", ("s0", "s1", "s2"), ("a0", "a1", "a2"), target, threshold=0.01)
+    controller, memory = run(plant, skill)
+    assert controller.status is Status.SUCCESS, controller.reason
+    assert controller.jacobians_used <= 5 and len(memory) == controller.jacobians_probed
+
+
+class FlippingPlant(AnalyticPlant):
+    """s = 0.5·(a − a₀) until `flip_s`, then the response reverses (the object rolled over):
+    from there s = s_flip − 0.5·(a − a_flip). Continuous, but every Jacobian learned before is wrong."""
+
+    def __init__(self, flip_s: float):
+        super().__init__(("a0", "a1"), ("s0", "s1"), self._g, np.array([0.2, 0.2]))
+        self.flip_s = flip_s
+        self.flipped: tuple[np.ndarray, np.ndarray] | None = None
+
+    def _g(self, a):
+        if self.flipped is None:
+            return 0.5 * (a - 0.2)
+        s_flip, a_flip = self.flipped
+        return s_flip - 0.5 * (a - a_flip)
+
+    def advance(self, seconds):
+        super().advance(seconds)
+        if self.flipped is None and self.time_s >= self.flip_s:
+            self.flipped = (self.read(), self.actuation())
+
+
+def test_jacobian_changing_sign_half_way_triggers_a_new_probe_and_still_converges():
+    plant = FlippingPlant(flip_s=1.4)
+    skill = FunnelSkill("sign", ("s0", "s1"), ("a0", "a1"), np.array([0.2, 0.2]), threshold=0.01)
+    controller, _ = run(plant, skill)
+    assert plant.flipped is not None
+    assert controller.status is Status.SUCCESS, controller.reason
+    assert controller.jacobians_probed == 2
+    assert any(ev.kind == "switch" for ev in controller.events)
+
+
+def test_unreachable_target_fails_after_five_jacobians():
+    plant = linear_plant(np.array([[1.0, 0.5]]), start=np.array([0.5, 0.5]))
+    skill = FunnelSkill("far", ("s0",), ("a0", "a1"), np.array([5.0]), threshold=0.01)
+    controller, _ = run(plant, skill)
+    assert controller.status is Status.FAILURE
+    assert "no progress after 5 Jacobians" in controller.reason
+    assert controller.jacobians_used == 5
+
+
+def test_one_of_three_actuators_disabled_still_reaches_a_reachable_target():
+    J = np.array([[1.0, 0.4, 0.8], [0.2, 1.0, 0.6]])
+    plant = linear_plant(J, start=np.array([0.3, 0.3, 0.3]))
+    plant.disable("a1")
+    target = J @ np.array([0.7, 0.0, 0.5])
+    skill = FunnelSkill("disabled", ("s0", "s1"), ("a0", "a1", "a2"), target, threshold=1e-3)
+    controller, memory = run(plant, skill)
+    assert controller.status is Status.SUCCESS, controller.reason
+    assert np.all(memory.J[0][:, 1] == 0)
+
+
+def test_entry_condition_failure_is_reported_with_its_reason():
+    plant = linear_plant(np.eye(2), start=np.zeros(2))
+    normaliser = Normaliser(np.zeros(2), np.ones(2))
+    memory = FunnelMemory(plant.sensors, plant.actuators, normaliser)
+    skill = FunnelSkill("x", ("s0",), ("a0",), np.array([0.5]))
+    controller = FunnelController(plant, skill, Deformation(no_free_model(plant), normaliser), memory,
+                                  entry=lambda: "no contact on ring")
+    assert controller.tick() is Status.FAILURE
+    assert controller.reason == "entry condition failed: no contact on ring"
+
+
+def test_stored_jacobian_is_reused_by_the_next_run():
+    J = np.array([[1.0, 0.3], [0.2, 0.9]])
+    target = J @ np.array([0.6, 0.7])
+    skill = FunnelSkill("reuse", ("s0", "s1"), ("a0", "a1"), target, threshold=1e-3)
+    first, memory = run(linear_plant(J, start=np.array([0.2, 0.2])), skill)
+    second, _ = run(linear_plant(J, start=np.array([0.25, 0.2])), skill, memory=memory)
+    assert first.jacobians_probed == 1 and second.jacobians_probed == 0 and second.jacobians_reused == 1
+    assert second.status is Status.SUCCESS and second.ticks < first.ticks
+
+
+def test_broyden_update_explains_the_last_step():
+    J = np.zeros((2, 2))
+    da, dds = np.array([0.1, 0.0]), np.array([0.3, -0.1])
+    np.testing.assert_allclose(BroydenUpdate().update(J, da, dds) @ da, dds)
+
+
+def test_memory_round_trip_returns_the_same_neighbours_and_refuses_a_truncated_file(tmp_path):
+    rng = np.random.default_rng(4)
+    sensors, actuators = tuple(f"s{i}" for i in range(6)), ("a0", "a1")
+    memory = FunnelMemory(sensors, actuators, Normaliser(np.zeros(6), np.full(6, 2.0)))
+    for _ in range(50):
+        memory.add(rng.normal(size=6), rng.normal(size=6), rng.normal(size=(6, 2)), "shift")
+    memory.targets["shift"] = rng.normal(size=6)
+    path = tmp_path / "shift.npz"
+    memory.save(path)
+    loaded = FunnelMemory.load(path, sensors, actuators)
+    for _ in range(20):
+        s, ds = rng.normal(size=6), rng.normal(size=6)
+        exclude = {int(i) for i in rng.integers(0, 50, 5)}
+        assert loaded.nearest(s, ds, exclude) == memory.nearest(s, ds, exclude)
+        brute = np.argsort(np.linalg.norm(np.hstack([memory.s / 2, memory.ds / 2]) - np.hstack([s / 2, ds / 2]), axis=1))
+        assert memory.nearest(s, ds) == brute[0]
+    np.testing.assert_array_equal(loaded.targets["shift"], memory.targets["shift"])
+    data = path.read_bytes()
+    path.write_bytes(data[: len(data) // 2])
+    with pytest.raises(ModelFileError, match="not a readable"):
+        FunnelMemory.load(path)
+    with pytest.raises(ModelFileError, match="other sensors"):
+        memory.save(path)
+        FunnelMemory.load(path, sensors[:5], actuators)
