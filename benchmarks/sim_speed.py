@@ -35,6 +35,7 @@ def main() -> None:
     start = sim.cube_pose().position_m
     period = 0.2
     n_periods = round(args.seconds / period)
+    steps0 = sim.steps
     t0 = time.perf_counter()
     for _ in range(n_periods):
         # every actuator moves a little every control period, as during probing
@@ -46,8 +47,8 @@ def main() -> None:
         "real_time_factor": round(n_periods * period / wall, 2),
         "physics_hz": args.hz,
         "solver_iterations": args.iterations,
-        "steps_per_s": round(sim.steps / wall),
-        "us_per_step": round(wall / sim.steps * 1e6, 1),
+        "steps_per_s": round((sim.steps - steps0) / wall),
+        "us_per_step": round(wall / (sim.steps - steps0) * 1e6, 1),
         "links": sim.client.getNumJoints(sim.hand) + 1,
         "joints": len(sim.model.joints),
         "cube_contacts": len(sim.client.getContactPoints(bodyA=sim.objects[CUBE])),

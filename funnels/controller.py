@@ -198,7 +198,8 @@ class FunnelController:
             self._step(a, self.deformation.normaliser.difference(ds)[self._dims] - self._target_n)
             return
         self._probe = ProbeRun(a, self._cols, self.skill.probe_amplitude)
-        self.events.append(Event(self.ticks, "probe", None, f"{len(self._cols)} actuators ±{self.skill.probe_amplitude}"))
+        detail = f"{len(self._cols)} actuators ±{self.skill.probe_amplitude}"
+        self.events.append(Event(self.ticks, "probe", None, detail))
         self._phase = "probe"
         self.plant.command(self._probe.tick(s, a))
 

@@ -9,6 +9,7 @@ analytic too.
 
 from __future__ import annotations
 
+import itertools
 import os
 import tempfile
 from dataclasses import dataclass, field
@@ -38,7 +39,7 @@ class MLP:
     def shapes(n_in: int, hidden: tuple[int, ...], n_out: int) -> list[tuple[int, ...]]:
         sizes = [n_in, *hidden, n_out]
         out: list[tuple[int, ...]] = []
-        for a, b in zip(sizes[:-1], sizes[1:], strict=True):
+        for a, b in itertools.pairwise(sizes):
             out += [(b, a), (b,)]
         return out
 
@@ -61,7 +62,7 @@ class MLP:
 
     def derivative(self, x: np.ndarray) -> np.ndarray:
         """∂y/∂x at one input x: shape (n_out, n_in)."""
-        _, acts = self._forward(((np.atleast_2d(x) - self.x_mean) / self.x_std))
+        _, acts = self._forward((np.atleast_2d(x) - self.x_mean) / self.x_std)
         n_layers = len(self.weights) // 2
         D = np.eye(self.weights[-2].shape[0])
         for layer in range(n_layers - 1, -1, -1):

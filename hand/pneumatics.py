@@ -80,7 +80,8 @@ class ChamberLayout:
             lever, v0 = self.lever_m3[c], self.rest_volume_m3[c]
             v_min = self.min_volume_fraction * v0
 
-            def residual(b: float, m: float = m, lever: float = lever, v0: float = v0, c: int = c) -> float:
+            def residual(b: float, m: float = m, lever: float = lever, v0: float = v0, c: int = c,
+                         v_min: float = v_min) -> float:
                 v = max(v0 + lever * b, v_min)
                 return (m * RT / v - P_ATM_PA) * lever - b / compliance[c]
 

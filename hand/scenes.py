@@ -9,12 +9,15 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from funnels.calibration import calibrate
+from funnels.deformation import FreeGroup, FreeMotionModel
 from hand.simulation import HandSimulation, Pose
-from hand.spec import DEFAULT_HAND, HandSpec
+from hand.spec import DEFAULT_HAND, STRAIN_KINDS, HandSpec
 
 CUBE = "cube"
 PLASTIC_DENSITY_KG_M3 = 660.0  # a 4.5 cm cube then weighs 60 g, as in the paper
@@ -106,22 +109,31 @@ class CubeScene(HandSimulation):
         return self.object_pose(CUBE)
 
 
-def free_motion_samples(spec: HandSpec, actuators: list[str], levels: int = 9,
-                        settle_s: float = 0.6) -> Iterator[tuple[np.ndarray, np.ndarray]]:
-    """(actuation, sensors) pairs of the hand with no object over a dense grid per actuator group.
+def free_groups(spec: HandSpec) -> list[FreeGroup]:
+    """Which actuators move which sensors with nothing touching the hand (the paper's per-actuator models)."""
+    groups = [FreeGroup((f"{f.name}.proximal", f"{f.name}.distal"),
+                        tuple(f"{f.name}.strain.{k}" for k in STRAIN_KINDS)) for f in spec.fingers]
+    groups.append(FreeGroup(("thumb.tip",), tuple(f"thumb.strain.{k}" for k in STRAIN_KINDS)))
+    groups += [FreeGroup((b.name,), (f"thumb.bend.{i}",)) for i, b in enumerate(spec.thumb.scaffold, start=1)]
+    return groups
 
-    Actuators of one chain (a finger's two compartments) are sampled jointly, on a levels×levels
-    grid, since both bend the same sensors; the grid is walked in a serpentine so each sample
-    starts from its neighbour's equilibrium. Gravity is on: the free model is what the hand does
-    with nothing touching it, in the palm-up pose.
+
+def grid_points(n_actuators: int, levels: int) -> list[tuple[float, ...]]:
+    """A dense grid over 0..1, walked as a serpentine so each point starts from its neighbour's pose."""
+    grid = np.linspace(0.0, 1.0, levels)
+    if n_actuators == 1:
+        return [(float(g),) for g in grid]
+    return [(float(g1), float(g2)) for i, g1 in enumerate(grid) for g2 in (grid if i % 2 == 0 else grid[::-1])]
+
+
+def free_motion_samples(spec: HandSpec, actuators: tuple[str, ...], points: list[tuple[float, ...]],
+                        settle_s: float = 0.6) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+    """(actuation, sensors) pairs of the hand with no object, one per point, the rest vented.
+
+    Gravity is on and the palm up: the free model is what the hand reads with nothing touching it.
     """
     sim = HandSimulation(spec, gravity=True)
     try:
-        grid = np.linspace(0.0, 1.0, levels)
-        if len(actuators) == 1:
-            points = [(g,) for g in grid]
-        else:
-            points = [(g1, g2) for i, g1 in enumerate(grid) for g2 in (grid if i % 2 == 0 else grid[::-1])]
         index = [spec.actuators.index(a) for a in actuators]
         for point in points:
             a = np.zeros(len(spec.actuators))
@@ -131,3 +143,22 @@ def free_motion_samples(spec: HandSpec, actuators: list[str], levels: int = 9,
             yield a, sim.read()
     finally:
         sim.close()
+
+
+FREE_LEVELS = {1: 17, 2: 9}  # per number of actuators in a group: 17 levels, or a 9×9 grid
+
+
+def calibrate_hand(spec: HandSpec = DEFAULT_HAND, cache_dir: Path | None = None,
+                   show_progress: bool = True) -> FreeMotionModel:
+    """The hand's free-motion model: a 9×9 grid per finger, 17 levels per single actuator; cached."""
+    groups = free_groups(spec)
+
+    def sample(group: FreeGroup) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+        n = len(group.actuators)
+        return free_motion_samples(spec, group.actuators, grid_points(n, FREE_LEVELS[n]))
+
+    levels = "-".join(str(v) for v in FREE_LEVELS.values())
+    model, _ = calibrate(spec.actuators, spec.sensors, groups, sample,
+                         lambda g: FREE_LEVELS[len(g.actuators)] ** len(g.actuators),
+                         f"{spec.fingerprint()}-l{levels}", cache_dir, show_progress)
+    return model

@@ -8,6 +8,7 @@ holds a joint. The valves move the air masses at a bounded rate between sub-step
 
 from __future__ import annotations
 
+import contextlib
 import os
 import tempfile
 from dataclasses import dataclass
@@ -148,10 +149,8 @@ class HandSimulation:
             os.remove(self._urdf_path)
 
     def __del__(self) -> None:
-        try:
+        with contextlib.suppress(Exception):  # interpreter shutdown: nothing left to release
             self.close()
-        except Exception:  # interpreter shutdown: nothing left to release
-            pass
 
     # ----------------------------------------------------------------- Plant
     def reset(self, seed: int | None = None) -> None:

@@ -83,7 +83,7 @@ def test_free_model_round_trips_and_refuses_another_plant(tmp_path):
     np.testing.assert_array_equal(loaded.predict(a[3]), model.predict(a[3]))
     np.testing.assert_array_equal(loaded.jacobian(a[3]), model.jacobian(a[3]))
     assert np.all(model.jacobian(a[3])[2] == 0)  # no group predicts s2
-    with pytest.raises(ModelFileError, match="another|recalibrate"):
+    with pytest.raises(ModelFileError, match=r"another|recalibrate"):
         FreeMotionModel.load(tmp_path / "free.npz", fingerprint="hand-B")
 
 
@@ -216,7 +216,8 @@ def test_memory_round_trip_returns_the_same_neighbours_and_refuses_a_truncated_f
         s, ds = rng.normal(size=6), rng.normal(size=6)
         exclude = {int(i) for i in rng.integers(0, 50, 5)}
         assert loaded.nearest(s, ds, exclude) == memory.nearest(s, ds, exclude)
-        brute = np.argsort(np.linalg.norm(np.hstack([memory.s / 2, memory.ds / 2]) - np.hstack([s / 2, ds / 2]), axis=1))
+        keys = np.hstack([memory.s / 2, memory.ds / 2])
+        brute = np.argsort(np.linalg.norm(keys - np.hstack([s / 2, ds / 2]), axis=1))
         assert memory.nearest(s, ds) == brute[0]
     np.testing.assert_array_equal(loaded.targets["shift"], memory.targets["shift"])
     data = path.read_bytes()

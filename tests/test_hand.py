@@ -101,7 +101,8 @@ def test_every_actuator_moves_its_own_sensors_monotonically_and_disabled_ones_do
     sim.command(a)
     sim.advance(1.0)
     assert sim.actuation()[sim.actuators.index("ring.proximal")] == 0.0
-    assert abs(sim.read()[sim.sensors.index("ring.strain.proximal")] - before[sim.sensors.index("ring.strain.proximal")]) < 1e-6
+    row = sim.sensors.index("ring.strain.proximal")
+    assert abs(sim.read()[row] - before[row]) < 1e-6
     sim.close()
 
 

@@ -1,0 +1,51 @@
+"""Calibration: free-motion sampling and fitting, once per hand, cached under its fingerprint.
+
+A later run with the same hand loads the cached model at once; a changed hand (another
+fingerprint) finds no cache entry and recalibrates by itself. The sampler is passed in, so this
+module knows nothing of how a plant is simulated (or built).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Iterable
+from pathlib import Path
+
+import numpy as np
+from rich.progress import Progress
+
+from funnels.deformation import FreeGroup, FreeMotionModel, fit_free_model
+
+Sampler = Callable[[FreeGroup], Iterable[tuple[np.ndarray, np.ndarray]]]
+
+
+def default_cache_dir() -> Path:
+    return Path(os.environ.get("FUNNELS_CACHE", Path.home() / ".cache" / "funnels"))
+
+
+def cache_path(cache_dir: Path, fingerprint: str) -> Path:
+    return cache_dir / f"free-motion-{fingerprint}.npz"
+
+
+def calibrate(actuators: tuple[str, ...], sensors: tuple[str, ...], groups: list[FreeGroup], sample: Sampler,
+              sample_count: Callable[[FreeGroup], int], fingerprint: str, cache_dir: Path | None = None,
+              show_progress: bool = True) -> tuple[FreeMotionModel, dict[FreeGroup, tuple[np.ndarray, np.ndarray]]]:
+    """The free-motion model for this plant: from the cache, or sampled and fitted (then cached).
+
+    Returns the model and the samples it was fitted on (empty when it came from the cache).
+    """
+    path = cache_path(cache_dir or default_cache_dir(), fingerprint)
+    if path.exists():
+        return FreeMotionModel.load(path, fingerprint=fingerprint), {}
+    samples: dict[FreeGroup, tuple[np.ndarray, np.ndarray]] = {}
+    with Progress(disable=not show_progress, transient=True) as progress:
+        task = progress.add_task("calibrating free motion", total=sum(sample_count(g) for g in groups))
+        for group in groups:
+            rows = []
+            for pair in sample(group):
+                rows.append(pair)
+                progress.advance(task)
+            samples[group] = (np.array([a for a, _ in rows]), np.array([s for _, s in rows]))
+    model = fit_free_model(actuators, sensors, groups, samples, fingerprint)
+    model.save(path)
+    return model, samples
