@@ -1,7 +1,8 @@
 """Controller tick and memory lookup cost, the plant's own time excluded. Prints one JSON line.
 
 A tick: 6 actuators × 40 sensors, a free model of six 5-3 MLPs (one per actuator, four sensors
-each), stepping with a stored Jacobian. A lookup: nearest (s, Δs) among 10³, 10⁴, 10⁵ tuples.
+each), stepping with a stored Jacobian. A lookup: nearest (s, Δs) among 10³, 10⁴, 10⁵ tuples of
+funnel-like data (80-D keys driven by 8 latent causes), with the share of exact answers.
 """
 
 from __future__ import annotations
@@ -45,24 +46,38 @@ def tick_us(rng: np.random.Generator) -> float:
     return (total - (time.perf_counter() - start)) / n * 1e6
 
 
-def lookup_us(rng: np.random.Generator, n: int) -> float:
+def funnel_like(rng: np.random.Generator, n: int, mixing: np.ndarray) -> np.ndarray:
+    """(s, Δs) rows driven by 8 latent causes (6 actuators, the object's pose) plus sensor noise."""
+    latent = rng.uniform(0, 1, size=(n, mixing.shape[0]))
+    return np.tanh(latent @ mixing) + rng.normal(0, 0.01, size=(n, mixing.shape[1]))
+
+
+def lookup(rng: np.random.Generator, n: int) -> tuple[float, float]:
+    """µs per lookup, and how often it returns the exact nearest neighbour (brute force)."""
     sensors, actuators = tuple(f"s{i}" for i in range(N_S)), tuple(f"a{i}" for i in range(N_A))
-    memory = FunnelMemory(sensors, actuators, Normaliser(np.zeros(N_S), np.ones(N_S)))
-    memory.s, memory.ds = rng.normal(size=(n, N_S)), rng.normal(size=(n, N_S))
+    memory = FunnelMemory(sensors, actuators, Normaliser(np.full(N_S, -1.0), np.full(N_S, 1.0)))
+    mixing = rng.normal(size=(8, 2 * N_S))
+    rows = funnel_like(rng, n, mixing)
+    memory.s, memory.ds = rows[:, :N_S], rows[:, N_S:]
     memory.J = np.zeros((n, N_S, N_A))
     memory.skill = ["bench"] * n
-    memory.nearest(memory.s[0], memory.ds[0])  # builds the tree once
-    queries = [(rng.normal(size=N_S), rng.normal(size=N_S)) for _ in range(200)]
+    memory.nearest(memory.s[0], memory.ds[0])  # builds the index once
+    queries = funnel_like(rng, 200, mixing)
     start = time.perf_counter()
-    for s, ds in queries:
-        memory.nearest(s, ds)
-    return (time.perf_counter() - start) / len(queries) * 1e6
+    found = [memory.nearest(q[:N_S], q[N_S:]) for q in queries]
+    elapsed = (time.perf_counter() - start) / len(queries) * 1e6
+    keys = np.hstack([memory.normaliser.absolute(memory.s), memory.ds / memory.normaliser.span])
+    exact = [int(np.argmin(np.linalg.norm(keys - memory.key(q[:N_S], q[N_S:]), axis=1))) for q in queries]
+    return elapsed, float(np.mean([f == e for f, e in zip(found, exact, strict=True)]))
 
 
 def main() -> None:
     rng = np.random.default_rng(0)
-    print(json.dumps({"tick_us": round(tick_us(rng), 1),
-                      "lookup_us": {str(n): round(lookup_us(rng, n), 1) for n in (1000, 10000, 100000)},
+    tick = tick_us(rng)
+    lookups = {str(n): lookup(rng, n) for n in (1000, 10000, 100000)}
+    print(json.dumps({"tick_us": round(tick, 1),
+                      "lookup_us": {n: round(us, 1) for n, (us, _) in lookups.items()},
+                      "lookup_exact_fraction": {n: round(hit, 3) for n, (_, hit) in lookups.items()},
                       "sensors": N_S, "actuators": N_A}))
 
 

@@ -18,6 +18,9 @@ from scipy.spatial import cKDTree
 from funnels.deformation import ModelFileError, Normaliser, atomic_savez, read_npz
 
 KIND = "funnel_memory"
+EXACT_BELOW = 2000  # up to this many tuples the lookup is an exact k-d tree search
+PROJECTED_DIMS = 8
+CANDIDATES = 16
 
 
 @dataclass
@@ -34,6 +37,8 @@ class FunnelMemory:
     targets: dict[str, np.ndarray] = field(default_factory=dict)  # skill -> target Δs (full vector, raw)
     fingerprint: str = ""
     _tree: cKDTree | None = field(default=None, repr=False)
+    _keys: np.ndarray | None = field(default=None, repr=False)
+    _projection: tuple[np.ndarray, np.ndarray] | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         n_s, n_a = len(self.sensors), len(self.actuators)
@@ -60,15 +65,38 @@ class FunnelMemory:
         if len(self) == len(exclude) or len(self) == 0:
             return None
         if self._tree is None:
-            keys = np.hstack([self.normaliser.absolute(self.s), self.ds / self.normaliser.span])
-            self._tree = cKDTree(keys)
+            self._build_index()
+        assert self._tree is not None and self._keys is not None
         point = self.key(s, ds)
-        k = min(len(self), len(exclude) + 1)
-        _, idx = self._tree.query(point, k=k)
-        for i in np.atleast_1d(idx):
+        if self._projection is None:
+            k = min(len(self), len(exclude) + 1)
+            _, idx = self._tree.query(point, k=k)
+            candidates = np.atleast_1d(idx)
+        else:
+            # Large memories: candidates from a k-d tree over the keys' principal components (funnel
+            # data lies near a low-dimensional manifold: a few actuators and the object's pose), then
+            # re-ranked by their exact distance. Deterministic, and exact for the candidates found.
+            mean, basis = self._projection
+            k = min(len(self), len(exclude) + CANDIDATES)
+            _, idx = self._tree.query((point - mean) @ basis, k=k)
+            idx = np.atleast_1d(idx)
+            candidates = idx[np.argsort(np.linalg.norm(self._keys[idx] - point, axis=1), kind="stable")]
+        for i in candidates:
             if int(i) not in exclude:
                 return int(i)
         return None
+
+    def _build_index(self) -> None:
+        self._keys = np.hstack([self.normaliser.absolute(self.s), self.ds / self.normaliser.span])
+        if len(self) < EXACT_BELOW or self._keys.shape[1] <= PROJECTED_DIMS:
+            self._projection = None
+            self._tree = cKDTree(self._keys)
+            return
+        mean = self._keys.mean(0)
+        _, _, vt = np.linalg.svd(self._keys[:: max(1, len(self) // 5000)] - mean, full_matrices=False)
+        basis = vt[:PROJECTED_DIMS].T
+        self._projection = (mean, basis)
+        self._tree = cKDTree((self._keys - mean) @ basis)
 
     # -------------------------------------------------------------- persistence
     def save(self, path: str | Path) -> None:

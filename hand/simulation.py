@@ -204,6 +204,7 @@ class HandSimulation:
 
     def check_penetration(self) -> None:
         limit = self.spec.integration.max_penetration_m
+        self.client.performCollisionDetection()  # contacts of the present state, not the last step's
         for name, body in self.objects.items():
             for point in self.client.getContactPoints(bodyA=body):
                 if point[8] < -limit:

@@ -227,3 +227,22 @@ def test_memory_round_trip_returns_the_same_neighbours_and_refuses_a_truncated_f
     with pytest.raises(ModelFileError, match="other sensors"):
         memory.save(path)
         FunnelMemory.load(path, sensors[:5], actuators)
+
+
+def test_large_memory_lookup_agrees_with_brute_force_on_funnel_like_data():
+    """Above EXACT_BELOW tuples the lookup searches principal components, then re-ranks exactly."""
+    rng = np.random.default_rng(5)
+    n_s = 20
+    mixing = rng.normal(size=(6, 2 * n_s))
+    rows = np.tanh(rng.uniform(0, 1, size=(4000, 6)) @ mixing) + rng.normal(0, 0.01, size=(4000, 2 * n_s))
+    memory = FunnelMemory(tuple(f"s{i}" for i in range(n_s)), ("a0",), Normaliser(np.full(n_s, -1.0), np.ones(n_s)))
+    memory.s, memory.ds, memory.J = rows[:, :n_s], rows[:, n_s:], np.zeros((4000, n_s, 1))
+    memory.skill = ["x"] * 4000
+    queries = np.tanh(rng.uniform(0, 1, size=(50, 6)) @ mixing)
+    keys = np.hstack([memory.normaliser.absolute(memory.s), memory.ds / memory.normaliser.span])
+    agree = 0
+    for q in queries:
+        exact = int(np.argmin(np.linalg.norm(keys - memory.key(q[:n_s], q[n_s:]), axis=1)))
+        agree += memory.nearest(q[:n_s], q[n_s:]) == exact
+    assert memory._projection is not None  # the projected path was taken
+    assert agree >= 48

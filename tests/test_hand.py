@@ -173,3 +173,41 @@ def test_runaway_joint_raises_a_plant_fault_with_a_reason():
     with pytest.raises(PlantFault, match="unstable"):
         sim.advance(0.1)
     sim.close()
+
+
+def test_demonstrated_push_deforms_the_hand_and_the_grasp_survives_it():
+    scene = CubeScene()
+    before = scene.read()
+    after = demonstrate(scene, CUBE, Demonstration(push_n=1.0, axis="x", over_s=1.0))[-1]
+    assert np.abs(after - before).max() > 1e-3
+    assert not scene.client.getNumConstraints()  # a push holds nothing
+    assert "thumb" in scene.contacts(CUBE)
+    scene.close()
+
+
+def test_cube_teleported_into_the_palm_is_a_penetration_fault():
+    scene = CubeScene()
+    position, orientation = scene.palm_to_world(np.array([0.0, 0.0, 0.012]), scene.cube_pose().rotation)
+    scene.client.resetBasePositionAndOrientation(scene.objects[CUBE], position, orientation)
+    with pytest.raises(PlantFault, match="penetration"):
+        scene.check_penetration()
+    scene.close()
+
+
+def test_frames_render_headless_to_png_and_gif(tmp_path):
+    from PIL import Image
+
+    from hand.render import render_frame, save_gif, save_png
+
+    scene = CubeScene()
+    frames = []
+    for _ in range(3):
+        frames.append(render_frame(scene, 96, 72))
+        scene.advance(0.2)
+    assert frames[0].shape == (72, 96, 3) and frames[0].std() > 5  # not a blank image
+    save_png(frames[0], tmp_path / "a.png")
+    save_gif(frames, tmp_path / "a.gif")
+    assert Image.open(tmp_path / "a.png").size == (96, 72)
+    assert Image.open(tmp_path / "a.gif").n_frames == 3
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.gif", "a.png"]  # no temporary files left
+    scene.close()
