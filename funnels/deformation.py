@@ -10,13 +10,13 @@ analytic too.
 from __future__ import annotations
 
 import itertools
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 from scipy.optimize import minimize
+
+from funnels.files import atomic_write
 
 FORMAT_VERSION = 1
 
@@ -250,16 +250,7 @@ class Normaliser:
 
 def atomic_savez(path: str | Path, arrays: dict[str, np.ndarray]) -> None:
     """np.savez to a temporary file beside `path`, then rename: never a half-written file."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".npz")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            np.savez(f, **arrays)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
+    atomic_write(path, lambda f: np.savez(f, **arrays))
 
 
 def read_npz(path: str | Path, kind: str) -> dict[str, np.ndarray]:

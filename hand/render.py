@@ -6,14 +6,13 @@ Files are written atomically: a half-written picture never replaces a good one.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 import pybullet as pb
 from PIL import Image
 
+from funnels.files import atomic_write
 from hand.simulation import HandSimulation
 
 DEFAULT_EYE_PALM = np.array([0.16, -0.20, 0.20])
@@ -34,35 +33,14 @@ def render_frame(sim: HandSimulation, width: int = 480, height: int = 360,
     return np.asarray(rgba, np.uint8).reshape(height, width, 4)[:, :, :3]
 
 
-def _atomic_target(path: Path) -> tuple[int, str]:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    return tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
-
-
 def save_png(image: np.ndarray, path: str | Path) -> None:
-    path = Path(path)
-    fd, tmp = _atomic_target(path)
-    os.close(fd)
-    try:
-        Image.fromarray(image).save(tmp, format="PNG")
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
+    atomic_write(path, lambda f: Image.fromarray(image).save(f, format="PNG"))
 
 
 def save_gif(frames: list[np.ndarray], path: str | Path, fps: float = 10.0) -> None:
     """An animated GIF; a shared adaptive palette keeps it small."""
     if not frames:
         raise ValueError("no frames to write")
-    path = Path(path)
-    fd, tmp = _atomic_target(path)
-    os.close(fd)
-    try:
-        images = [Image.fromarray(f).quantize(colors=64, method=Image.Quantize.MEDIANCUT) for f in frames]
-        images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
-                       duration=round(1000 / fps), loop=0, optimize=True)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
+    images = [Image.fromarray(f).quantize(colors=64, method=Image.Quantize.MEDIANCUT) for f in frames]
+    atomic_write(path, lambda f: images[0].save(f, format="GIF", save_all=True, append_images=images[1:],
+                                                duration=round(1000 / fps), loop=0, optimize=True))
