@@ -1,96 +1,297 @@
-"""The `funnels` command. Sub-commands grow with the project; bad input exits 2 with FILE:LINE."""
+"""The `funnels` command (DESIGN.md): validate, show, schema, demo, run, scene, inspect.
+
+Exit status: 0 success, 1 a run that failed, 2 bad input (every error listed, nothing run),
+130 interrupted. Only this module prints for the user; the library returns values or raises.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
+import shutil
+import signal
+import subprocess
 import sys
 from pathlib import Path
+from types import FrameType
 
-import yaml
+from funnels.deformation import ModelFileError
+from funnels.files import atomic_write, atomic_write_text
+from funnels.tree.loader import SequenceError, load_sequence
+from funnels.tree.status import RunLog, render_tree
 
-EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
-
-SCENE_FIELDS = {"task", "cube_width_m", "palm_inclination_deg", "disabled_actuators", "cube_offset_m",
-                "cube_yaw_deg", "sensor_noise_std", "initial_actuation"}
-
-
-class BadInput(Exception):
-    """Input a user must fix; the message names file, line and field."""
+EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
 
-def _line_of(node: yaml.Node, key: str) -> int:
-    if isinstance(node, yaml.MappingNode):
-        for k, _ in node.value:
-            if isinstance(k, yaml.ScalarNode) and k.value == key:
-                return k.start_mark.line + 1
-    return node.start_mark.line + 1
+def _load(args: argparse.Namespace, file: str | None = None):
+    return load_sequence(file or args.file, getattr(args, "set", None) or ())
 
 
-def read_scene(path: Path) -> dict:
-    """The `scene:` block of a sequence file, checked field by field."""
-    try:
-        text = path.read_text()
-    except OSError as error:
-        raise BadInput(f"{path}: cannot read: {error.strerror}") from None
-    try:
-        document = yaml.safe_load(text)
-        root = yaml.compose(text, Loader=yaml.SafeLoader)
-    except yaml.YAMLError as error:
-        mark = getattr(error, "problem_mark", None)
-        line = mark.line + 1 if mark else 1
-        raise BadInput(f"{path}:{line}: YAML syntax: {getattr(error, 'problem', error)}") from None
-    if not isinstance(document, dict) or "scene" not in document:
-        raise BadInput(f"{path}:1: scene: missing (a sequence file needs a scene block)")
-    scene = document["scene"]
-    scene_node = next(v for k, v in root.value if k.value == "scene")
-    if not isinstance(scene, dict):
-        raise BadInput(f"{path}:{scene_node.start_mark.line + 1}: scene: must be a mapping")
-    errors = []
-    for key in scene:
-        if key not in SCENE_FIELDS:
-            errors.append(f"{path}:{_line_of(scene_node, key)}: scene.{key}: unknown field")
-    width = scene.get("cube_width_m", 0.045)
-    if not isinstance(width, int | float) or not 0.02 <= width <= 0.07:
-        errors.append(f"{path}:{_line_of(scene_node, 'cube_width_m')}: scene.cube_width_m: "
-                      f"must be a number in 0.02..0.07 m, got {width!r}")
+def cmd_validate(args: argparse.Namespace) -> int:
+    errors: list[str] = []
+    for file in args.files:
+        try:
+            load_sequence(file, args.set or ())
+            print(f"{file}: ok")
+        except SequenceError as error:
+            errors += error.errors
     if errors:
-        raise BadInput("\n".join(errors))
-    return scene
+        print("\n".join(errors), file=sys.stderr)
+        return EXIT_BAD_INPUT
+    return EXIT_OK
+
+
+def cmd_schema(args: argparse.Namespace) -> int:
+    from funnels.tree.schema import json_schema
+
+    print(json.dumps(json_schema(), indent=2))
+    return EXIT_OK
+
+
+def _structure(sequence) -> list[dict]:
+    """The tree's nodes as `show` draws them, without building a plant."""
+    from funnels.tree.schema import FallbackNode, ParallelNode, RetryNode, SequenceNode, SubtreeNode, TimeoutNode
+
+    out: list[dict] = []
+
+    def walk(node, node_id: str, depth: int) -> None:
+        if isinstance(node, str) and node in sequence.subtrees and node not in sequence.skills:
+            node = SubtreeNode(subtree=node)
+        if isinstance(node, SubtreeNode):
+            walk(sequence.subtrees[node.subtree], node_id, depth)
+            return
+        if isinstance(node, str):
+            out.append({"id": node_id, "name": node, "kind": sequence.skills[node].type, "depth": depth})
+            return
+        for kind, cls in (("sequence", SequenceNode), ("fallback", FallbackNode), ("parallel", ParallelNode)):
+            if isinstance(node, cls):
+                label = f"parallel ({node.policy})" if kind == "parallel" else kind
+                out.append({"id": node_id, "name": node.name or kind, "kind": label, "depth": depth})
+                for i, child in enumerate(getattr(node, kind)):
+                    walk(child, f"{node_id}.{i}", depth + 1)
+                return
+        if isinstance(node, RetryNode):
+            out.append({"id": node_id, "name": node.name or f"retry ×{node.times}", "kind": "retry", "depth": depth})
+            walk(node.retry, f"{node_id}.0", depth + 1)
+        elif isinstance(node, TimeoutNode):
+            out.append({"id": node_id, "name": node.name or f"timeout {node.ticks} ticks", "kind": "timeout",
+                        "depth": depth})
+            walk(node.timeout, f"{node_id}.0", depth + 1)
+
+    walk(sequence.tree, "0", 0)
+    return out
+
+
+def to_dot(name: str, nodes: list[dict]) -> str:
+    shapes = {"sequence": "box", "fallback": "octagon", "retry": "diamond", "timeout": "diamond"}
+    lines = [f'digraph "{name}" {{', '  rankdir=TB; node [fontname="Helvetica", fontsize=11];']
+    stack: list[str] = []
+    for node in nodes:
+        shape = "parallelogram" if node["kind"].startswith("parallel") else shapes.get(node["kind"], "ellipse")
+        label = f"{node['name']}\\n[{node['kind']}]"
+        lines.append(f'  "{node["id"]}" [label="{label}", shape={shape}];')
+        del stack[node["depth"]:]
+        if stack:
+            lines.append(f'  "{stack[-1]}" -> "{node["id"]}";')
+        stack.append(node["id"])
+    lines.append("}")
+    return "\n".join(lines) + "\n"
+
+
+def cmd_show(args: argparse.Namespace) -> int:
+    sequence = _load(args)
+    nodes = _structure(sequence)
+    if args.format in ("unicode", "ascii"):
+        text = render_tree(nodes, None, args.format) + "\n"
+        if args.out:
+            atomic_write_text(args.out, text)
+        else:
+            print(text, end="")
+        return EXIT_OK
+    dot = to_dot(sequence.name, nodes)
+    if args.format == "dot":
+        if args.out:
+            atomic_write_text(args.out, dot)
+        else:
+            print(dot, end="")
+        return EXIT_OK
+    if shutil.which("dot") is None:
+        print("funnels show: --format svg/png needs Graphviz's `dot` on PATH (apt-get install graphviz)",
+              file=sys.stderr)
+        return EXIT_BAD_INPUT
+    out = Path(args.out or Path(args.file).with_suffix(f".{args.format}").name)
+    rendered = subprocess.run(["dot", f"-T{args.format}"], input=dot.encode(), capture_output=True, check=True)
+    atomic_write(out, lambda f: f.write(rendered.stdout))
+    print(out)
+    return EXIT_OK
+
+
+def _options(args: argparse.Namespace, **extra):
+    from funnels.tree.executor import RunOptions
+
+    return RunOptions(seed=args.seed, cache_dir=args.cache, **extra)
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from funnels.tree.executor import prepare_memories
+    from funnels.tree.rig import build_rig
+    from funnels.tree.schema import FunnelSpec
+
+    sequence = _load(args)
+    spec = sequence.skills.get(args.skill)
+    if not isinstance(spec, FunnelSpec) or spec.demo is None:
+        print(f"{args.file}: skills.{args.skill}: not a funnel skill with a demo", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    rig = build_rig(sequence.head.scene, args.seed, args.cache)
+    try:
+        only = {args.skill: spec}
+        sequence.skills, everything = only, sequence.skills
+        memories, _ = prepare_memories(sequence, rig, _options(args, fresh=True))
+        sequence.skills = everything
+        path = sequence.memory_path(args.skill)
+        memory = memories[args.skill]
+        if path.exists():  # keep the funnel already learnt; replace only the target
+            from funnels.memory import FunnelMemory
+
+            stored = FunnelMemory.load(path, tuple(rig.plant.sensors), tuple(rig.plant.actuators), rig.fingerprint)
+            stored.targets[args.skill] = memory.targets[args.skill]
+            memory = stored
+        memory.save(path)
+        print(f"demonstration target of {args.skill} stored in {path}")
+    finally:
+        rig.close()
+    return EXIT_OK
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from funnels.tree.executor import run_sequence
+
+    sequence = _load(args)
+    interrupted = {"flag": False}
+
+    def on_sigint(signum: int, frame: FrameType | None) -> None:
+        interrupted["flag"] = True
+
+    previous = signal.signal(signal.SIGINT, on_sigint)
+    try:
+        options = _options(args, log=args.log, report=args.report, live=not args.no_live, fresh=args.fresh,
+                           frozen=args.frozen, record=args.record, should_stop=lambda: interrupted["flag"])
+        report = run_sequence(sequence, options)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    summary = {k: report[k] for k in ("sequence", "status", "reason", "ticks", "sim_time_s", "wall_time_s")}
+    print(json.dumps(summary))
+    if report["status"] == "INTERRUPTED":
+        return EXIT_INTERRUPTED
+    return EXIT_OK if report["status"] == "SUCCESS" else EXIT_FAILURE
 
 
 def cmd_scene(args: argparse.Namespace) -> int:
     from hand.render import render_frame, save_png
-    from hand.scenes import CUBE, CubeScene, CubeSceneConfig
+    from funnels.tree.rig import build_rig
 
-    scene = read_scene(Path(args.file))
-    config = CubeSceneConfig(
-        cube_width_m=float(scene.get("cube_width_m", 0.045)),
-        palm_inclination_deg=float(scene.get("palm_inclination_deg", 0.0)),
-        disabled_actuators=tuple(scene.get("disabled_actuators", ())),
-    )
-    sim = CubeScene(config)
-    save_png(render_frame(sim, args.width, args.height), args.png)
-    pose = sim.cube_pose()
-    print(json.dumps({
-        "png": str(args.png), "cube_width_m": config.cube_width_m,
-        "palm_inclination_deg": config.palm_inclination_deg,
-        "cube_position_palm_m": [round(float(v), 5) for v in pose.position_m],
-        "contacts_n": {k: round(v, 3) for k, v in sorted(sim.contacts(CUBE).items())},
-    }))
-    sim.close()
+    sequence = _load(args)
+    if sequence.head.scene.task != "cube":
+        print(f"{args.file}: scene.task: only the cube scene can be rendered", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    rig = build_rig(sequence.head.scene, args.seed, args.cache, show_progress=False)
+    try:
+        save_png(render_frame(rig.plant, args.width, args.height), args.png)  # type: ignore[arg-type]
+        assert rig.object_pose is not None and rig.true_contacts is not None
+        position, _ = rig.object_pose()
+        print(json.dumps({
+            "png": str(args.png), "cube_width_m": sequence.head.scene.cube_width_m,
+            "palm_inclination_deg": sequence.head.scene.palm_inclination_deg,
+            "cube_position_palm_m": [round(float(v), 5) for v in position],
+            "contacts_n": {k: round(v, 3) for k, v in sorted(rig.true_contacts().items())},
+        }))
+    finally:
+        rig.close()
     return EXIT_OK
+
+
+def cmd_inspect(args: argparse.Namespace) -> int:
+    try:
+        log = RunLog.read(args.log)
+    except (OSError, ValueError) as error:
+        print(f"funnels inspect: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if args.tick is not None:
+        try:
+            states = log.states_at(args.tick)
+        except KeyError:
+            last = log.ticks[-1]["tick"] if log.ticks else 0
+            print(f"{args.log}: no tick {args.tick} (the run has ticks 1..{last})", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        print(f"tick {args.tick}\n" + render_tree(log.nodes, states))
+        return EXIT_OK
+    print(summarise(log))
+    return EXIT_OK
+
+
+def summarise(log: RunLog) -> str:
+    lines = [f"ticks: {len(log.ticks)}"]
+    if log.end:
+        lines.append(f"status: {log.end['status']} ({log.end['reason']})")
+    leaves = [n for n in log.nodes if n["kind"] in ("funnel", "open_loop", "condition")]
+    for node in leaves:
+        running = [t for t in log.ticks if any(s["id"] == node["id"] and s["status"] == "RUNNING" for s in t["nodes"])]
+        final = log.ticks[-1]["nodes"] if log.ticks else []
+        status = next((s for s in final if s["id"] == node["id"]), {"status": "INVALID", "message": ""})
+        lines.append(f"  {node['name']:<16} [{node['kind']}] ran {len(running)} ticks; last: {status['status']} "
+                     f"{status['message']}")
+    jacobians = [e for t in log.ticks for e in t["events"] if e["kind"] in ("probed", "reused")]
+    lines.append(f"jacobian events: {sum(e['kind'] == 'probed' for e in jacobians)} probed, "
+                 f"{sum(e['kind'] == 'reused' for e in jacobians)} reused")
+    return "\n".join(lines)
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="funnels", description="Feedback funnels for a soft hand.")
     sub = parser.add_subparsers(dest="command", required=True)
-    scene = sub.add_parser("scene", help="render the sequence's scene at its start to a PNG")
-    scene.add_argument("file", help="sequence YAML file")
-    scene.add_argument("--png", required=True, type=Path, help="output PNG")
-    scene.add_argument("--width", type=int, default=640)
-    scene.add_argument("--height", type=int, default=480)
-    scene.set_defaults(run=cmd_scene)
+
+    def with_common(p: argparse.ArgumentParser, sets: bool = True) -> argparse.ArgumentParser:
+        if sets:
+            p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a field by dotted path")
+        p.add_argument("--seed", type=int, default=0)
+        p.add_argument("--cache", type=Path, default=None, help="calibration cache folder")
+        return p
+
+    p = sub.add_parser("validate", help="check sequence files; exit 2 with every error")
+    p.add_argument("files", nargs="+")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE")
+    p.set_defaults(run=cmd_validate)
+    p = sub.add_parser("schema", help="print the JSON Schema of a sequence file")
+    p.set_defaults(run=cmd_schema)
+    p = sub.add_parser("show", help="draw the tree")
+    p.add_argument("file")
+    p.add_argument("--format", choices=("unicode", "ascii", "dot", "svg", "png"), default="unicode")
+    p.add_argument("--out", type=Path)
+    p.add_argument("--set", action="append", metavar="KEY=VALUE")
+    p.set_defaults(run=cmd_show)
+    p = with_common(sub.add_parser("demo", help="record a skill's demonstration target into its memory"))
+    p.add_argument("file")
+    p.add_argument("skill")
+    p.set_defaults(run=cmd_demo)
+    p = with_common(sub.add_parser("run", help="run the tree"))
+    p.add_argument("file")
+    p.add_argument("--report", type=Path)
+    p.add_argument("--log", type=Path)
+    p.add_argument("--fresh", action="store_true", help="ignore stored memories")
+    p.add_argument("--frozen", action="store_true", help="never write memories")
+    p.add_argument("--no-live", action="store_true", help="plain progress lines instead of the live tree")
+    p.add_argument("--record", type=Path, metavar="OUT.gif")
+    p.set_defaults(run=cmd_run)
+    p = with_common(sub.add_parser("scene", help="render the sequence's scene at its start to a PNG"))
+    p.add_argument("file")
+    p.add_argument("--png", required=True, type=Path)
+    p.add_argument("--width", type=int, default=640)
+    p.add_argument("--height", type=int, default=480)
+    p.set_defaults(run=cmd_scene)
+    p = sub.add_parser("inspect", help="a run log's summary, or the tree at one tick")
+    p.add_argument("log", type=Path)
+    p.add_argument("--tick", type=int)
+    p.set_defaults(run=cmd_inspect)
     return parser
 
 
@@ -98,8 +299,11 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.run(args)
-    except BadInput as error:
+    except SequenceError as error:
         print(error, file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except ModelFileError as error:
+        print(f"funnels: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
 
 

@@ -45,6 +45,7 @@ class FunnelSkill:
     max_ticks: int = 200
     probe_amplitude: float = 0.04
     max_step: float | None = None  # per actuator and tick; default: the probe amplitude
+    track: bool = False  # keep regulating after reaching the target (RUNNING until stopped from outside)
 
 
 def buss_step(J: np.ndarray, e: np.ndarray) -> np.ndarray:
@@ -113,6 +114,7 @@ class FunnelController:
         self._used = 0
         self._previous_error: float | None = None
         self._probe: ProbeRun | None = None
+        self._held = False
 
     # ------------------------------------------------------------------ public
     @property
@@ -150,6 +152,8 @@ class FunnelController:
             if reason:
                 self.fail(f"entry condition failed: {reason}")
                 return
+            self._phase = "choose"
+        if self._phase == "choose":
             if self._done(e):
                 return
             self._choose_jacobian(s, ds, a)
@@ -163,7 +167,7 @@ class FunnelController:
             self._finish_probe(s, ds, a)
         if self._done(e):
             return
-        if self.ticks >= self.skill.max_ticks:
+        if self.ticks >= self.skill.max_ticks and not self.skill.track:
             self.fail(f"out of ticks ({self.skill.max_ticks}) at error {self.error:.3f}")
             return
         if self._previous_error is not None and self.error >= self._previous_error:
@@ -173,6 +177,11 @@ class FunnelController:
         self._step(a, e)
 
     def _done(self, e: np.ndarray) -> bool:
+        if self.error < self.skill.threshold and self.skill.track:
+            self._previous_error = None  # on target: hold, and judge progress afresh when it drifts
+            self._held = True
+            return True
+        self._held = False
         if self.error < self.skill.threshold:
             self.status = Status.SUCCESS
             self.reason = (f"error {self.error:.4f} < {self.skill.threshold} after {self.ticks} ticks, "

@@ -1,0 +1,130 @@
+"""From a checked sequence to a py_trees tree of leaves on a rig.
+
+Subtrees are expanded where they are referenced (each reference is its own instance); every node
+gets a stable id from its position (`0`, `0.1`, `0.1.2`), which the log and `inspect` use.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import py_trees
+from py_trees.common import ParallelPolicy
+
+from funnels.controller import FunnelSkill
+from funnels.memory import FunnelMemory
+from funnels.tree.leaves import ConditionLeaf, FunnelLeaf, OpenLoopLeaf, RigLeaf, TickTimeout
+from funnels.tree.loader import Sequence
+from funnels.tree.rig import Rig, select_dims
+from funnels.tree.schema import (
+    ConditionSpec,
+    FallbackNode,
+    FunnelSpec,
+    Node,
+    OpenLoopSpec,
+    ParallelNode,
+    RetryNode,
+    SequenceNode,
+    SubtreeNode,
+    TimeoutNode,
+)
+
+
+@dataclass(frozen=True)
+class NodeInfo:
+    """A node of the built tree, as the log records it once."""
+
+    id: str
+    name: str
+    kind: str
+    depth: int
+
+
+def funnel_skill(name: str, spec: FunnelSpec, sequence: Sequence, target_full: np.ndarray | None) -> FunnelSkill:
+    """The controller's view of a funnel: dims resolved, target from the file or the demonstration."""
+    dims = select_dims(sequence.names.sensors, spec.target_dims)
+    if spec.target is not None:
+        target = np.array([spec.target[d] for d in dims])
+    else:
+        assert target_full is not None, f"skill {name} has no recorded demonstration target"
+        target = target_full[[sequence.names.sensors.index(d) for d in dims]]
+    control = sequence.head.control
+    return FunnelSkill(name, dims, tuple(spec.actuators), target, spec.threshold,
+                       spec.max_jacobians or control.max_jacobians, spec.max_ticks or control.max_ticks,
+                       spec.probe_amplitude, spec.max_step, spec.track)
+
+
+class TreeBuilder:
+    def __init__(self, sequence: Sequence, rig: Rig, memories: dict[str, FunnelMemory],
+                 skills: dict[str, FunnelSkill]):
+        self.sequence, self.rig, self.memories, self.skills = sequence, rig, memories, skills
+        self.nodes: dict[int, NodeInfo] = {}  # id(behaviour) -> info
+        self.leaves: list[RigLeaf] = []
+
+    def build(self) -> py_trees.behaviour.Behaviour:
+        return self._node(self.sequence.tree, "0", 0)
+
+    def _node(self, node: Node, node_id: str, depth: int) -> py_trees.behaviour.Behaviour:
+        seq = self.sequence
+        if isinstance(node, str) and node in seq.subtrees and node not in seq.skills:
+            node = SubtreeNode(subtree=node)
+        if isinstance(node, SubtreeNode):
+            inner = self._node(seq.subtrees[node.subtree], node_id, depth)
+            return inner
+        if isinstance(node, str):
+            return self._leaf(node, node_id, depth)
+        children: list[py_trees.behaviour.Behaviour]
+        if isinstance(node, SequenceNode | FallbackNode | ParallelNode):
+            kind = "sequence" if isinstance(node, SequenceNode) else "fallback" if isinstance(node, FallbackNode) else "parallel"
+            items = getattr(node, kind)
+            children = [self._node(c, f"{node_id}.{i}", depth + 1) for i, c in enumerate(items)]
+            name = node.name or kind
+            if kind == "sequence":
+                behaviour: py_trees.behaviour.Behaviour = py_trees.composites.Sequence(name, memory=True, children=children)
+            elif kind == "fallback":
+                behaviour = py_trees.composites.Selector(name, memory=True, children=children)
+            else:
+                assert isinstance(node, ParallelNode)
+                policy = (ParallelPolicy.SuccessOnAll(synchronise=True) if node.policy == "success_on_all"
+                          else ParallelPolicy.SuccessOnOne())
+                behaviour = py_trees.composites.Parallel(name, policy=policy, children=children)
+                kind = f"parallel ({node.policy})"
+        elif isinstance(node, RetryNode):
+            child = self._node(node.retry, f"{node_id}.0", depth + 1)
+            behaviour = py_trees.decorators.Retry(node.name or f"retry ×{node.times}", child, node.times)
+            kind = "retry"
+        else:
+            assert isinstance(node, TimeoutNode)
+            child = self._node(node.timeout, f"{node_id}.0", depth + 1)
+            behaviour = TickTimeout(node.name or f"timeout {node.ticks} ticks", child, node.ticks)
+            kind = "timeout"
+        self.nodes[id(behaviour)] = NodeInfo(node_id, behaviour.name, kind, depth)
+        return behaviour
+
+    def _leaf(self, name: str, node_id: str, depth: int) -> RigLeaf:
+        spec = self.sequence.skills[name]
+        threshold = self.sequence.head.control.contact_threshold
+        leaf: RigLeaf
+        if isinstance(spec, FunnelSpec):
+            leaf = FunnelLeaf(name, self.rig, self.skills[name], self.memories[name], spec.entry, threshold)
+        elif isinstance(spec, OpenLoopSpec):
+            leaf = OpenLoopLeaf(name, self.rig, spec, self.sequence.head.control.rate_hz)
+        else:
+            assert isinstance(spec, ConditionSpec)
+            leaf = ConditionLeaf(name, self.rig, spec, threshold, self.skills)
+        self.nodes[id(leaf)] = NodeInfo(node_id, name, leaf.kind, depth)
+        self.leaves.append(leaf)
+        return leaf
+
+
+def ordered_nodes(root: py_trees.behaviour.Behaviour, nodes: dict[int, NodeInfo]) -> list[tuple[NodeInfo, py_trees.behaviour.Behaviour]]:
+    """Depth-first, parents before children: the order the tree is drawn in."""
+    return [(nodes[id(b)], b) for b in _preorder(root)]
+
+
+def _preorder(root: py_trees.behaviour.Behaviour) -> list[py_trees.behaviour.Behaviour]:
+    out = [root]
+    for child in root.children:
+        out += _preorder(child)
+    return out

@@ -1,0 +1,283 @@
+"""The tree executor: tick the tree at `control.rate_hz`, let the plant advance one period after each tick.
+
+    record missing demonstrations → restart the scene → build the tree → loop:
+        tick the root · log every node's status · show it · stop if the root left RUNNING
+        · advance the plant by 1/rate_hz
+    → save the memories (the funnels, refined) → write the log and the report
+
+Same seed, same file: same ticks, statuses and report (wall time aside). A SIGINT is turned into a
+clean stop: the running leaves are terminated, the log and report are written, status INTERRUPTED.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import py_trees
+from py_trees.common import Status
+
+from funnels.demo import target_from_demonstration
+from funnels.files import atomic_write_text
+from funnels.memory import FunnelMemory
+from funnels.plant import PlantFault
+from funnels.tree.build import TreeBuilder, funnel_skill, ordered_nodes
+from funnels.tree.leaves import Execution, FunnelLeaf
+from funnels.tree.loader import Sequence
+from funnels.tree.rig import Rig, build_rig
+from funnels.tree.schema import FunnelSpec
+from funnels.tree.status import NodeState, render_tree
+
+
+@dataclass
+class RunOptions:
+    seed: int = 0
+    log: Path | None = None
+    report: Path | None = None
+    live: bool = False
+    fresh: bool = False  # ignore stored memories (and their targets)
+    frozen: bool = False  # never write memories
+    record: Path | None = None  # GIF of the run
+    cache_dir: Path | None = None
+    echo: Callable[[str], None] = field(default=lambda line: print(line, flush=True))
+    should_stop: Callable[[], bool] = lambda: False
+
+
+def prepare_memories(sequence: Sequence, rig: Rig, options: RunOptions) -> tuple[dict[str, FunnelMemory], list[str]]:
+    """Each funnel's memory (loaded, or new), with a target; records missing demonstrations."""
+    memories: dict[str, FunnelMemory] = {}
+    recorded: list[str] = []
+    plant = rig.plant
+    for name, spec in sequence.skills.items():
+        if not isinstance(spec, FunnelSpec):
+            continue
+        path = sequence.memory_path(name)
+        if path.exists() and not options.fresh:
+            memory = FunnelMemory.load(path, tuple(plant.sensors), tuple(plant.actuators), rig.fingerprint)
+        else:
+            memory = FunnelMemory(tuple(plant.sensors), tuple(plant.actuators), rig.deformation.normaliser,
+                                  fingerprint=rig.fingerprint)
+        if spec.target is None and name not in memory.targets:
+            assert spec.demo is not None and rig.demonstrate is not None
+            options.echo(f"recording the demonstration of {name} ({_describe(spec.demo)})")
+            held = plant.actuation()
+            readings = rig.demonstrate(spec.demo)
+            memory.targets[name] = target_from_demonstration(readings, held, rig.deformation.free)
+            recorded.append(name)
+            rig.restart()
+        memories[name] = memory
+    return memories, recorded
+
+
+def _describe(demo: Any) -> str:
+    if demo.translate_m:
+        return f"translate {demo.translate_m * 100:g} cm along {demo.axis} over {demo.over_s:g} s"
+    if demo.rotate_deg:
+        return f"rotate {demo.rotate_deg:g}° about {demo.axis} over {demo.over_s:g} s"
+    return f"push {demo.push_n:g} N along {demo.axis} over {demo.over_s:g} s"
+
+
+class _LogWriter:
+    """JSON Lines to a temporary file beside the log, renamed over it when the run ends."""
+
+    def __init__(self, path: Path | None):
+        self.path = path
+        self._file = None
+        if path is not None:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            fd, self._tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+            self._file = os.fdopen(fd, "w")
+
+    def write(self, record: dict[str, Any]) -> None:
+        if self._file is not None:
+            self._file.write(json.dumps(record, separators=(",", ":")) + "\n")
+
+    def close(self) -> None:
+        if self._file is not None and self.path is not None:
+            self._file.close()
+            mask = os.umask(0)
+            os.umask(mask)
+            os.chmod(self._tmp, 0o666 & ~mask)
+            os.replace(self._tmp, self.path)
+            self._file = None
+
+
+def run_sequence(sequence: Sequence, options: RunOptions, rig: Rig | None = None) -> dict[str, Any]:
+    """Runs the sequence to its end; returns the report (also written where options say)."""
+    py_trees.blackboard.Blackboard.clear()
+    wall_start = time.perf_counter()
+    own_rig = rig is None
+    rig = rig or build_rig(sequence.head.scene, options.seed, options.cache_dir, show_progress=options.live)
+    try:
+        return _run(sequence, options, rig, wall_start)
+    finally:
+        if own_rig:
+            rig.close()
+
+
+def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -> dict[str, Any]:
+    control = sequence.head.control
+    memories, recorded = prepare_memories(sequence, rig, options)
+    skills = {name: funnel_skill(name, spec, sequence, memories[name].targets.get(name))
+              for name, spec in sequence.skills.items() if isinstance(spec, FunnelSpec)}
+    builder = TreeBuilder(sequence, rig, memories, skills)
+    root = builder.build()
+    ordered = ordered_nodes(root, builder.nodes)
+    tree_record = [{"id": i.id, "name": i.name, "kind": i.kind, "depth": i.depth} for i, _ in ordered]
+    log = _LogWriter(options.log)
+    log.write({"record": "tree", "sequence": sequence.name, "seed": options.seed, "nodes": tree_record})
+    frames: list[np.ndarray] = []
+    period = 1.0 / control.rate_hz
+    status, reason, tick = "RUNNING", "", 0
+    view = _View(options, tree_record)
+    seen_events: dict[int, int] = {}
+    try:
+        for tick in range(1, control.max_ticks + 1):
+            if options.should_stop():
+                root.stop(Status.INVALID)
+                status, reason, tick = "INTERRUPTED", "interrupted (SIGINT)", tick - 1
+                break
+            rig.clock = tick
+            root.tick_once()
+            states = {info.id: NodeState(b.status.value, b.feedback_message) for info, b in ordered}
+            log.write(_tick_record(tick, tick * period, states, builder, rig, seen_events))
+            view.show(tick, states, builder)
+            if options.record is not None and rig.frame is not None:
+                frames.append(rig.frame())
+            if root.status != Status.RUNNING:
+                status = root.status.value
+                reason = root.feedback_message or _last_reason(builder)
+                break
+            try:
+                rig.plant.advance(period)
+            except PlantFault as fault:
+                root.stop(Status.INVALID)
+                status, reason = "FAILURE", f"plant fault: {fault.reason}"
+                _mark_running(builder, reason)
+                break
+        else:
+            root.stop(Status.INVALID)
+            status, reason = "FAILURE", f"tick limit {control.max_ticks} reached"
+    finally:
+        view.close()
+    if status == "INTERRUPTED":
+        _mark_running(builder, "interrupted (SIGINT)", "INTERRUPTED")
+    if not options.frozen:
+        for name, memory in memories.items():
+            memory.save(sequence.memory_path(name))
+    report = _report(sequence, options, status, reason, tick, tick * period, wall_start, builder, recorded)
+    log.write({"record": "end", "status": status, "reason": reason, "ticks": tick})
+    log.close()
+    if options.report is not None:
+        atomic_write_text(options.report, json.dumps(report, indent=2) + "\n")
+    if options.record is not None and frames:
+        from hand.render import save_gif
+
+        save_gif(frames[:: max(1, len(frames) // 150)], options.record, fps=10)
+    return report
+
+
+def _mark_running(builder: TreeBuilder, reason: str, status: str = "FAILURE") -> None:
+    for leaf in builder.leaves:
+        for run in leaf.executions:
+            if run.status in ("RUNNING", "INTERRUPTED"):
+                run.status, run.reason = status, reason
+
+
+def _last_reason(builder: TreeBuilder) -> str:
+    runs = [r for leaf in builder.leaves for r in leaf.executions if r.reason]
+    return runs[-1].reason if runs else ""
+
+
+def _tick_record(tick: int, time_s: float, states: dict[str, NodeState], builder: TreeBuilder, rig: Rig,
+                 seen_events: dict[int, int]) -> dict[str, Any]:
+    active = next((leaf for leaf in builder.leaves if isinstance(leaf, FunnelLeaf)
+                   and leaf.status == Status.RUNNING), None)
+    events = []
+    for leaf in builder.leaves:
+        if isinstance(leaf, FunnelLeaf) and leaf.controller is not None:
+            c = leaf.controller
+            start = seen_events.get(id(c), 0)
+            events += [{"skill": leaf.name, "kind": e.kind, "jacobian": e.jacobian, "detail": e.detail}
+                       for e in c.events[start:] if e.kind != "step"]
+            seen_events[id(c)] = len(c.events)
+    record: dict[str, Any] = {
+        "record": "tick", "tick": tick, "time_s": round(time_s, 6),
+        "nodes": [{"id": k, "status": v.status, "message": v.message} for k, v in states.items()],
+        "actuation": [round(float(x), 6) for x in rig.plant.actuation()],
+        "events": events,
+    }
+    if active is not None and active.controller is not None:
+        record.update(active=active.name, error=round(active.controller.error, 6),
+                      threshold=active.skill.threshold, jacobians=active.controller.jacobians_used)
+    return record
+
+
+def _delta(run: Execution) -> dict[str, list[float]] | None:
+    if run.start_pose is None or run.end_pose is None:
+        return None
+    (p0, r0), (p1, r1) = run.start_pose, run.end_pose
+    rotation = (r1 * r0.inv()).as_rotvec(degrees=True)  # type: ignore[attr-defined]
+    return {"translation_m": [round(float(v), 5) for v in p1 - p0],
+            "rotation_deg": [round(float(v), 3) for v in rotation]}
+
+
+def _report(sequence: Sequence, options: RunOptions, status: str, reason: str, ticks: int, sim_time_s: float,
+            wall_start: float, builder: TreeBuilder, recorded: list[str]) -> dict[str, Any]:
+    runs = sorted((r for leaf in builder.leaves for r in leaf.executions), key=lambda r: r.start_tick)
+    skills = []
+    for run in runs:
+        entry: dict[str, Any] = {"name": run.name, "kind": run.kind, "status": run.status, "reason": run.reason,
+                                 "ticks": run.ticks}
+        if run.kind == "funnel":
+            entry.update(jacobians_probed=run.jacobians_probed, jacobians_reused=run.jacobians_reused,
+                         final_error=None if run.final_error is None else round(run.final_error, 6),
+                         threshold=run.threshold)
+        delta = _delta(run)
+        if delta is not None:
+            entry["object_delta"] = delta
+        skills.append(entry)
+    return {"sequence": sequence.name, "status": status, "reason": reason, "seed": options.seed, "ticks": ticks,
+            "sim_time_s": round(sim_time_s, 3), "wall_time_s": round(time.perf_counter() - wall_start, 2),
+            "demonstrations_recorded": recorded, "overrides": sequence.overrides, "skills": skills}
+
+
+class _View:
+    """Live tree (rich) on a terminal, plain progress lines elsewhere."""
+
+    def __init__(self, options: RunOptions, nodes: list[dict[str, Any]]):
+        self.nodes = nodes
+        self.echo = options.echo
+        self.live = None
+        self._last: dict[str, str] = {}
+        if options.live and sys.stdout.isatty():
+            from rich.live import Live
+
+            self.live = Live(refresh_per_second=8, transient=False)
+            self.live.start()
+
+    def show(self, tick: int, states: dict[str, NodeState], builder: TreeBuilder) -> None:
+        if self.live is not None:
+            from rich.text import Text
+
+            self.live.update(Text(f"tick {tick}\n" + render_tree(self.nodes, states)))
+            return
+        for leaf in builder.leaves:
+            info = builder.nodes[id(leaf)]
+            state = states[info.id]
+            changed = self._last.get(info.id) != state.status
+            if changed and state.status != "INVALID" or (state.status == "RUNNING" and tick % 25 == 0):
+                self.echo(f"tick {tick:5d}  {leaf.name:<16} {state.status:<8} {state.message}")
+            self._last[info.id] = state.status
+
+    def close(self) -> None:
+        if self.live is not None:
+            self.live.stop()

@@ -1,0 +1,373 @@
+"""Reads sequence files: YAML (safe_load only) → checked models, with every error at once.
+
+Each error reads `FILE:LINE: path.to.field: message`. The loader composes the YAML once to learn
+the line of every key and item, validates with the pydantic models of `schema.py`, parses tree
+nodes one kind at a time, resolves `include`s (relative to the including file), and then checks
+what the schema cannot: names of skills, subtrees, actuators, sensors and fingers, and cycles.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import ValidationError
+
+from funnels.tree.names import PlantNames, names_for_scene
+from funnels.tree.schema import (
+    NODE_KINDS,
+    ConditionSpec,
+    FunnelSpec,
+    IncludeNode,
+    Node,
+    OpenLoopSpec,
+    SequenceHead,
+    SubtreeNode,
+)
+
+SKILL_TAGS = ("funnel", "open_loop", "condition")
+
+
+class SequenceError(ValueError):
+    """Everything wrong with a sequence file, one `FILE:LINE: path: message` per line."""
+
+    def __init__(self, errors: list[str]):
+        super().__init__("\n".join(errors))
+        self.errors = errors
+
+
+@dataclass
+class Sequence:
+    """A checked sequence: the head (scene, control, skills), the parsed tree, where it came from."""
+
+    path: Path
+    head: SequenceHead
+    skills: dict[str, Any]
+    subtrees: dict[str, Node]
+    tree: Node
+    names: PlantNames
+    overrides: list[str] = field(default_factory=list)
+
+    @property
+    def name(self) -> str:
+        return self.head.sequence
+
+    def memory_path(self, skill: str) -> Path:
+        spec = self.skills[skill]
+        relative = spec.memory or f"memories/{self.name}.{skill}.npz"
+        return (self.path.parent / relative).resolve()
+
+
+# ------------------------------------------------------------------------------ YAML with lines
+class _Lines:
+    """Line of every mapping key and sequence item, by path; and duplicate keys found on the way."""
+
+    def __init__(self, root: yaml.Node | None):
+        self.lines: dict[tuple[Any, ...], int] = {}
+        self.values: dict[tuple[Any, ...], int] = {}  # where a key's value starts (a node's own line)
+        self.duplicates: list[tuple[tuple[Any, ...], int]] = []
+        if root is not None:
+            self._walk(root, ())
+
+    def _walk(self, node: yaml.Node, path: tuple[Any, ...]) -> None:
+        self.lines.setdefault(path, node.start_mark.line + 1)
+        if isinstance(node, yaml.MappingNode):
+            seen: set[str] = set()
+            for key, value in node.value:
+                name = key.value if isinstance(key, yaml.ScalarNode) else str(key.value)
+                if name in seen:
+                    self.duplicates.append((path + (name,), key.start_mark.line + 1))
+                seen.add(name)
+                self.lines[path + (name,)] = key.start_mark.line + 1
+                self.values[path + (name,)] = value.start_mark.line + 1
+                self._walk(value, path + (name,))
+        elif isinstance(node, yaml.SequenceNode):
+            for i, item in enumerate(node.value):
+                self.lines[path + (i,)] = item.start_mark.line + 1
+                self._walk(item, path + (i,))
+
+    def line(self, path: tuple[Any, ...]) -> int:
+        for n in range(len(path), -1, -1):
+            if path[:n] in self.lines:
+                return self.lines[path[:n]]
+        return 1
+
+
+def _dotted(path: tuple[Any, ...]) -> str:
+    return ".".join(str(p) for p in path) if path else "(file)"
+
+
+@dataclass
+class _Errors:
+    file: Path
+    lines: _Lines
+    out: list[str] = field(default_factory=list)
+
+    def add(self, path: tuple[Any, ...], message: str, line: int | None = None) -> None:
+        self.out.append(f"{self.file}:{line or self.lines.line(path)}: {_dotted(path)}: {message}")
+
+    def add_at_value(self, path: tuple[Any, ...], message: str) -> None:
+        """For an error about a whole node: the line where the node itself starts."""
+        self.add(path, message, self.lines.values.get(path))
+
+    def pydantic(self, error: ValidationError, prefix: tuple[Any, ...] = ()) -> None:
+        for item in error.errors():
+            loc = list(item["loc"])
+            if len(loc) >= 3 and loc[0] == "skills" and loc[2] in SKILL_TAGS:
+                del loc[2]  # the discriminated union's tag is not part of the file's path
+            message = item["msg"].removeprefix("Value error, ")
+            if item["type"] == "extra_forbidden":
+                message = "unknown field"
+            elif item["type"] == "missing":
+                message = "required field missing"
+            self.add(prefix + tuple(loc), message)
+
+
+# ------------------------------------------------------------------------------ entry points
+def read_yaml(path: Path, text: str | None = None) -> tuple[Any, _Lines]:
+    if text is None:
+        try:
+            text = path.read_text()
+        except OSError as error:
+            raise SequenceError([f"{path}:1: (file): cannot read: {error.strerror or error}"]) from None
+    try:
+        root = yaml.compose(text, Loader=yaml.SafeLoader)
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as error:
+        mark = getattr(error, "problem_mark", None) or getattr(error, "context_mark", None)
+        line = mark.line + 1 if mark else 1
+        problem = getattr(error, "problem", None) or str(error)
+        raise SequenceError([f"{path}:{line}: (file): YAML syntax: {problem}"]) from None
+    return data, _Lines(root)
+
+
+def apply_override(data: dict[str, Any], assignment: str) -> None:
+    """`--set a.b.0.c=value`: value is read as YAML (numbers, lists, booleans), nothing executed."""
+    if "=" not in assignment:
+        raise SequenceError([f"--set {assignment}: expected key=value"])
+    key, raw = assignment.split("=", 1)
+    parts = [p for p in key.strip().split(".") if p]
+    if not parts:
+        raise SequenceError([f"--set {assignment}: empty key"])
+    try:
+        value = yaml.safe_load(raw)
+    except yaml.YAMLError:
+        raise SequenceError([f"--set {assignment}: value is not valid YAML"]) from None
+    node: Any = data
+    for i, part in enumerate(parts):
+        last = i == len(parts) - 1
+        if isinstance(node, list):
+            if not part.isdigit() or int(part) >= len(node):
+                raise SequenceError([f"--set {key}: {part!r} is not an index of the list at {'.'.join(parts[:i])}"])
+            if last:
+                node[int(part)] = value
+            else:
+                node = node[int(part)]
+        elif isinstance(node, dict):
+            if last:
+                node[part] = value
+            else:
+                node = node.setdefault(part, {})
+        else:
+            raise SequenceError([f"--set {key}: {'.'.join(parts[:i])} is not a mapping or list"])
+
+
+def load_sequence(path: str | Path, overrides: list[str] | tuple[str, ...] = (),
+                  _stack: tuple[Path, ...] = ()) -> Sequence:
+    """Reads, validates and resolves a sequence file, or raises SequenceError with every error."""
+    path = Path(path)
+    data, lines = read_yaml(path)
+    errors = _Errors(path, lines)
+    for dup_path, line in lines.duplicates:
+        errors.add(dup_path, "duplicate key", line)
+    if not isinstance(data, dict):
+        errors.add((), "a sequence file is a mapping with sequence, scene, control, skills and tree")
+        raise SequenceError(errors.out)
+    for assignment in overrides:
+        apply_override(data, assignment)
+    try:
+        head = SequenceHead.model_validate(data)
+    except ValidationError as error:
+        errors.pydantic(error)
+        raise SequenceError(errors.out) from None
+    if errors.out:
+        raise SequenceError(errors.out)
+
+    names = names_for_scene(head.scene)
+    skills = dict(head.skills)
+    subtrees: dict[str, Node] = {}
+    resolver = _Resolver(path, errors, skills, subtrees, (*_stack, path.resolve()))
+    for name, raw in head.subtrees.items():
+        parsed = resolver.node(raw, ("subtrees", name))
+        if parsed is not None:
+            subtrees[name] = parsed
+    tree = resolver.node(head.tree, ("tree",))
+    if errors.out:
+        raise SequenceError(errors.out)
+    assert tree is not None
+    _check_names(head, skills, subtrees, tree, names, errors)
+    if errors.out:
+        raise SequenceError(errors.out)
+    return Sequence(path, head, skills, subtrees, tree, names, list(overrides))
+
+
+@dataclass
+class _Resolver:
+    """Parses tree nodes one kind at a time and replaces `include`s by the included file's tree."""
+
+    path: Path
+    errors: _Errors
+    skills: dict[str, Any]
+    subtrees: dict[str, Node]
+    stack: tuple[Path, ...]
+
+    def node(self, raw: Any, where: tuple[Any, ...]) -> Node | None:
+        if isinstance(raw, str):
+            return raw
+        if not isinstance(raw, dict):
+            self.errors.add_at_value(where, f"a tree node is a skill name or a mapping, not {type(raw).__name__}")
+            return None
+        kinds = [k for k in raw if k in NODE_KINDS]
+        if len(kinds) != 1:
+            found = "none" if not kinds else ", ".join(kinds)
+            self.errors.add_at_value(where, f"a tree node has exactly one of {', '.join(NODE_KINDS)} (found {found})")
+            return None
+        kind = kinds[0]
+        fields = dict(raw)
+        child = fields[kind]
+        if kind in ("sequence", "fallback", "parallel"):
+            if not isinstance(child, list) or not child:
+                self.errors.add(where + (kind,), "must be a non-empty list of tree nodes")
+                return None
+            parsed = [self.node(c, where + (kind, i)) for i, c in enumerate(child)]
+            if any(p is None for p in parsed):
+                return None
+            fields[kind] = parsed
+        elif kind in ("retry", "timeout"):
+            parsed_child = self.node(child, where + (kind,))
+            if parsed_child is None:
+                return None
+            fields[kind] = parsed_child
+        try:
+            node = NODE_KINDS[kind].model_validate(fields)
+        except ValidationError as error:
+            self.errors.pydantic(error, where)
+            return None
+        if isinstance(node, IncludeNode):
+            return self.include(node, where)
+        return node
+
+    def include(self, node: IncludeNode, where: tuple[Any, ...]) -> Node | None:
+        target = (self.path.parent / node.include).resolve()
+        if target in self.stack:
+            self.errors.add(where + ("include",), f"include cycle: {' -> '.join(p.name for p in (*self.stack, target))}")
+            return None
+        if not target.exists():
+            self.errors.add(where + ("include",), f"no such file: {node.include}")
+            return None
+        try:
+            included = load_sequence(target, (), self.stack)
+        except SequenceError as error:
+            self.errors.out.extend(error.errors)
+            return None
+        for kind, mine, theirs in (("skills", self.skills, included.skills), ("subtrees", self.subtrees, included.subtrees)):
+            for name, value in theirs.items():
+                if name in mine and mine[name] != value:
+                    self.errors.add(where + ("include",), f"{node.include} defines {kind[:-1]} {name!r} differently")
+                mine.setdefault(name, value)
+        return included.tree
+
+
+def _child_paths(node: Node, path: tuple[Any, ...]) -> list[tuple[Node, tuple[Any, ...]]]:
+    for kind in ("sequence", "fallback", "parallel"):
+        if hasattr(node, kind):
+            return [(c, path + (kind, i)) for i, c in enumerate(getattr(node, kind))]
+    for kind in ("retry", "timeout"):
+        if hasattr(node, kind):
+            return [(getattr(node, kind), path + (kind,))]
+    return []
+
+
+def _references(node: Node, path: tuple[Any, ...] = ()) -> list[tuple[str, bool, tuple[Any, ...]]]:
+    """(name, is_explicit_subtree, where) of every reference below node."""
+    if isinstance(node, str):
+        return [(node, False, path)]
+    if isinstance(node, SubtreeNode):
+        return [(node.subtree, True, path + ("subtree",))]
+    return [ref for child, where in _child_paths(node, path) for ref in _references(child, where)]
+
+
+def _check_names(head: SequenceHead, skills: dict[str, Any], subtrees: dict[str, Node], tree: Node,
+                 names: PlantNames, errors: _Errors) -> None:
+    actuators, sensors, fingers = set(names.actuators), names.sensors, set(names.fingers)
+
+    def check_actuators(items: Any, where: tuple[Any, ...]) -> None:
+        for i, name in enumerate(items):
+            if name not in actuators:
+                errors.add(where + (i,) if isinstance(items, list) else where + (name,),
+                           f"unknown actuator {name!r}")
+
+    check_actuators(head.scene.disabled_actuators, ("scene", "disabled_actuators"))
+    if head.scene.initial_actuation:
+        check_actuators(head.scene.initial_actuation, ("scene", "initial_actuation"))
+    for name, skill in skills.items():
+        where = ("skills", name)
+        if isinstance(skill, FunnelSpec):
+            for i, pattern in enumerate(skill.target_dims):
+                if not fnmatch.filter(sensors, pattern):
+                    errors.add(where + ("target_dims", i), f"{pattern!r} matches no sensor")
+            check_actuators(skill.actuators, where + ("actuators",))
+            for i, finger in enumerate(skill.entry.contact):
+                if finger not in fingers:
+                    errors.add(where + ("entry", "contact", i), f"unknown finger {finger!r}")
+            for dim in skill.target or {}:
+                if dim not in sensors:
+                    errors.add(where + ("target", dim), f"unknown sensor {dim!r}")
+                elif not any(fnmatch.fnmatch(dim, p) for p in skill.target_dims):
+                    errors.add(where + ("target", dim), f"{dim!r} is not one of the target_dims")
+            if skill.target is not None and skill.demo is None:
+                missing = [d for p in skill.target_dims for d in fnmatch.filter(sensors, p) if d not in skill.target]
+                if missing:
+                    errors.add(where + ("target",), f"no target value for {', '.join(missing)}")
+            if skill.demo is not None and head.scene.task == "linear":
+                errors.add(where + ("demo",), "a linear scene has no object to demonstrate with: give target")
+        elif isinstance(skill, OpenLoopSpec):
+            for k, step in enumerate(skill.steps):
+                check_actuators(step.set, where + ("steps", k, "set"))
+        elif isinstance(skill, ConditionSpec):
+            for key in ("contact", "no_contact"):
+                for i, finger in enumerate(getattr(skill, key) or []):
+                    if finger not in fingers:
+                        errors.add(where + (key, i), f"unknown finger {finger!r}")
+            if skill.error_below and not isinstance(skills.get(skill.error_below.skill), FunnelSpec):
+                errors.add(where + ("error_below", "skill"), f"{skill.error_below.skill!r} is not a funnel skill")
+    for where, node in [(("tree",), tree)] + [(("subtrees", n), t) for n, t in subtrees.items()]:
+        for ref, explicit, ref_path in _references(node, where):
+            if explicit and ref not in subtrees:
+                errors.add(ref_path, f"unknown subtree {ref!r}")
+            elif not explicit and ref not in skills and ref not in subtrees:
+                errors.add(ref_path, f"unknown skill or subtree {ref!r}")
+    _check_cycles(subtrees, skills, errors)
+
+
+def _check_cycles(subtrees: dict[str, Node], skills: dict[str, Any], errors: _Errors) -> None:
+    graph = {name: {ref for ref, _, _ in _references(node) if ref in subtrees and ref not in skills}
+             for name, node in subtrees.items()}
+    reported: set[frozenset[str]] = set()
+
+    def visit(name: str, trail: list[str]) -> None:
+        for nxt in sorted(graph[name]):
+            if nxt in trail:
+                cycle = trail[trail.index(nxt):] + [nxt]
+                key = frozenset(cycle)
+                if key not in reported:
+                    reported.add(key)
+                    errors.add(("subtrees", cycle[0]), f"subtree cycle: {' -> '.join(cycle)}")
+                continue
+            visit(nxt, [*trail, nxt])
+
+    for name in sorted(graph):
+        visit(name, [name])

@@ -1,0 +1,204 @@
+"""The sequence file, as pydantic models: what `validate` checks and `funnels schema` publishes.
+
+Every model forbids unknown keys. Tree nodes are a tagged union keyed by their one composite key
+(`sequence`, `fallback`, `parallel`, `retry`, `timeout`, `subtree`, `include`) or a plain name;
+`funnels/tree/loader.py` dispatches on that key so each error names one node kind, not all of them.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+Fraction = Annotated[float, Field(ge=0.0, le=1.0)]
+
+
+class Scene(Strict):
+    """Where the skills run. `cube`: the simulated hand holding a cube; `linear`: s = J·a (for trying trees)."""
+
+    task: Literal["cube", "linear"] = "cube"
+    cube_width_m: float = Field(0.045, ge=0.02, le=0.07, description="cube edge length")
+    palm_inclination_deg: float = Field(0.0, ge=0.0, lt=360.0, description="rotation about the forearm axis")
+    disabled_actuators: list[str] = Field(default_factory=list, description="stay vented, ignore commands")
+    cube_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    cube_yaw_deg: float = Field(0.0, ge=-45.0, le=45.0)
+    sensor_noise_std: float = Field(0.0, ge=0.0, le=0.01)
+    initial_actuation: dict[str, Fraction] | None = Field(None, description="the grasp the scene starts from")
+    sensors: list[str] | None = Field(None, description="linear task: sensor names")
+    actuators: list[str] | None = Field(None, description="linear task: actuator names")
+    jacobian: list[list[float]] | None = Field(None, description="linear task: J, one row per sensor")
+    start: list[Fraction] | None = Field(None, description="linear task: initial actuation")
+
+    @model_validator(mode="after")
+    def _linear_is_complete(self) -> Scene:
+        if self.task == "linear":
+            if not (self.sensors and self.actuators and self.jacobian):
+                raise ValueError("a linear scene needs sensors, actuators and jacobian")
+            if len(self.jacobian) != len(self.sensors) or any(len(r) != len(self.actuators) for r in self.jacobian):
+                raise ValueError("jacobian must have one row per sensor and one column per actuator")
+            if self.start is not None and len(self.start) != len(self.actuators):
+                raise ValueError("start must have one value per actuator")
+        return self
+
+
+class Control(Strict):
+    rate_hz: float = Field(5.0, gt=0.0, le=100.0, description="ticks per simulated second (the paper: 5 Hz)")
+    max_jacobians: int = Field(5, ge=1, le=100, description="default for every funnel")
+    max_ticks: int = Field(3000, ge=1, le=1_000_000, description="the whole run stops after this many ticks")
+    contact_threshold: float = Field(0.01, gt=0.0, le=1.0, description="normalised |Δs| that counts as contact")
+
+
+class Demo(Strict):
+    """The operator's motion of the object, in the palm frame, with the actuation held."""
+
+    translate_m: float = Field(0.0, ge=-0.05, le=0.05)
+    rotate_deg: float = Field(0.0, ge=-180.0, le=180.0)
+    push_n: float = Field(0.0, ge=-5.0, le=5.0)
+    axis: Literal["x", "y", "z"] = "x"
+    over_s: float = Field(2.0, gt=0.0, le=30.0)
+
+    @model_validator(mode="after")
+    def _one_motion(self) -> Demo:
+        if sum(v != 0.0 for v in (self.translate_m, self.rotate_deg, self.push_n)) != 1:
+            raise ValueError("give exactly one of translate_m, rotate_deg, push_n")
+        return self
+
+
+class Entry(Strict):
+    contact: list[str] = Field(default_factory=list, description="fingers that must touch the object")
+    max_error: float | None = Field(None, gt=0.0, description="the funnel's entry radius on ‖e‖")
+
+
+class FunnelSpec(Strict):
+    type: Literal["funnel"]
+    demo: Demo | None = None
+    target: dict[str, float] | None = Field(None, description="an explicit Δs target per dimension")
+    target_dims: list[str] = Field(min_length=1, description="sensor names; * and ? match")
+    actuators: list[str] = Field(min_length=1)
+    threshold: float = Field(0.05, gt=0.0, le=10.0, description="success when ‖e‖ (normalised) is below")
+    entry: Entry = Entry()
+    memory: str | None = Field(None, description="the funnel's .npz, relative to this file")
+    max_jacobians: int | None = Field(None, ge=1, le=100)
+    max_ticks: int | None = Field(None, ge=1, le=1_000_000)
+    probe_amplitude: float = Field(0.04, gt=0.0, le=0.5)
+    max_step: float | None = Field(None, gt=0.0, le=1.0)
+    track: bool = Field(False, description="keep regulating after success (for parallels)")
+
+    @model_validator(mode="after")
+    def _has_target(self) -> FunnelSpec:
+        if self.demo is None and self.target is None:
+            raise ValueError("a funnel needs a target: give demo or target")
+        return self
+
+
+class Step(Strict):
+    set: dict[str, Fraction] = Field(min_length=1, description="actuator set-points, normalised air mass")
+    over_s: float = Field(1.0, ge=0.0, le=60.0, description="linear ramp from the present actuation")
+    hold_s: float = Field(0.0, ge=0.0, le=60.0)
+
+
+class OpenLoopSpec(Strict):
+    type: Literal["open_loop"]
+    steps: list[Step] = Field(min_length=1)
+
+
+class ErrorBelow(Strict):
+    skill: str
+    bound: float = Field(gt=0.0)
+
+
+class ConditionSpec(Strict):
+    type: Literal["condition"]
+    contact: list[str] | None = Field(None, description="SUCCESS while all these fingers touch the object")
+    no_contact: list[str] | None = Field(None, description="SUCCESS while none of these touch it")
+    error_below: ErrorBelow | None = None
+
+    @model_validator(mode="after")
+    def _one_test(self) -> ConditionSpec:
+        if sum(x is not None for x in (self.contact, self.no_contact, self.error_below)) != 1:
+            raise ValueError("give exactly one of contact, no_contact, error_below")
+        return self
+
+
+Skill = Annotated[FunnelSpec | OpenLoopSpec | ConditionSpec, Field(discriminator="type")]
+
+
+# ---------------------------------------------------------------------------------- tree nodes
+class SequenceNode(Strict):
+    sequence: list[Node] = Field(min_length=1)
+    name: str | None = None
+
+
+class FallbackNode(Strict):
+    fallback: list[Node] = Field(min_length=1)
+    name: str | None = None
+
+
+class ParallelNode(Strict):
+    parallel: list[Node] = Field(min_length=1)
+    policy: Literal["success_on_all", "success_on_one"] = "success_on_all"
+    name: str | None = None
+
+
+class RetryNode(Strict):
+    retry: Node
+    times: int = Field(2, ge=1, le=100, description="attempts in all")
+    name: str | None = None
+
+
+class TimeoutNode(Strict):
+    timeout: Node
+    ticks: int = Field(ge=1, le=1_000_000)
+    name: str | None = None
+
+
+class SubtreeNode(Strict):
+    subtree: str
+
+
+class IncludeNode(Strict):
+    include: str = Field(description="another sequence file; its tree, skills and subtrees")
+
+
+Node = str | SequenceNode | FallbackNode | ParallelNode | RetryNode | TimeoutNode | SubtreeNode | IncludeNode
+NODE_KINDS: dict[str, type[Strict]] = {
+    "sequence": SequenceNode, "fallback": FallbackNode, "parallel": ParallelNode, "retry": RetryNode,
+    "timeout": TimeoutNode, "subtree": SubtreeNode, "include": IncludeNode,
+}
+for _model in NODE_KINDS.values():
+    _model.model_rebuild()
+
+
+class SequenceFile(Strict):
+    """A whole sequence file."""
+
+    sequence: str = Field(min_length=1, description="the sequence's name")
+    scene: Scene = Scene()
+    control: Control = Control()
+    skills: dict[str, Skill] = Field(default_factory=dict)
+    subtrees: dict[str, Node] = Field(default_factory=dict)
+    tree: Node
+
+
+class SequenceHead(Strict):
+    """The file without its tree nodes (the loader parses those itself, one kind at a time)."""
+
+    sequence: str = Field(min_length=1)
+    scene: Scene = Scene()
+    control: Control = Control()
+    skills: dict[str, Skill] = Field(default_factory=dict)
+    subtrees: dict[str, Any] = Field(default_factory=dict)
+    tree: Any
+
+
+def json_schema() -> dict[str, Any]:
+    schema = SequenceFile.model_json_schema()
+    schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
+    schema["title"] = "funnels sequence file"
+    return schema

@@ -1,0 +1,6 @@
+# expect: 6 tree
+sequence: x
+skills:
+  g: {type: open_loop, steps: [{set: {ring.proximal: 0.0}}]}
+tree:
+  loop: [g, g]

@@ -1,0 +1,6 @@
+# expect: 5 skills.g
+sequence: x
+skills:
+  g: {type: open_loop, steps: [{set: {ring.proximal: 0.0}}]}
+  g: {type: open_loop, steps: [{set: {ring.distal: 0.0}}]}
+tree: g

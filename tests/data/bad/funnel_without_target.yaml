@@ -1,0 +1,8 @@
+# expect: 4 skills.shift
+sequence: x
+skills:
+  shift:
+    type: funnel
+    target_dims: [ring.strain.*]
+    actuators: [thumb.tip]
+tree: shift

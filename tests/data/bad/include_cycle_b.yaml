@@ -1,0 +1,3 @@
+# expect: 3 tree.include
+sequence: b
+tree: {include: include_cycle_a.yaml}

@@ -1,0 +1,4 @@
+# expect: 2 tree
+sequence: x
+skills:
+  g: {type: open_loop, steps: [{set: {ring.proximal: 0.0}}]}

@@ -1,0 +1,3 @@
+# expect: 2 (file)
+- sequence: x
+- tree: a

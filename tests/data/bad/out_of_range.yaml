@@ -1,0 +1,7 @@
+# expect: 4 scene.cube_width_m
+sequence: x
+scene:
+  cube_width_m: 0.2
+skills:
+  g: {type: open_loop, steps: [{set: {ring.proximal: 0.0}}]}
+tree: g

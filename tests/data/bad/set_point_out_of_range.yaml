@@ -1,0 +1,5 @@
+# expect: 4 skills.g.steps.0.set.ring.proximal
+sequence: x
+skills:
+  g: {type: open_loop, steps: [{set: {ring.proximal: 1.5}}]}
+tree: g

@@ -1,0 +1,8 @@
+# expect: 6 subtrees.a
+sequence: x
+skills:
+  g: {type: open_loop, steps: [{set: {ring.proximal: 0.0}}]}
+subtrees:
+  a: {sequence: [g, b]}
+  b: {sequence: [a]}
+tree: a

@@ -1,0 +1,11 @@
+# expect: 10 skills.shift.actuators.1
+sequence: x
+skills:
+  shift:
+    type: funnel
+    demo: {translate_m: 0.01, axis: x}
+    target_dims: [ring.strain.*]
+    actuators:
+      - thumb.tip
+      - thumb.tipp
+tree: shift

@@ -1,0 +1,7 @@
+# expect: 4 scene.disabled_actuators.0
+sequence: x
+scene:
+  disabled_actuators: [thumb.toe]
+skills:
+  g: {type: open_loop, steps: [{set: {ring.proximal: 0.0}}]}
+tree: g

@@ -1,0 +1,10 @@
+# expect: 9 skills.shift.entry.contact.1
+sequence: x
+skills:
+  shift:
+    type: funnel
+    demo: {translate_m: 0.01, axis: x}
+    target_dims: [ring.strain.*]
+    actuators: [thumb.tip]
+    entry: {contact: [thumb, pinky]}
+tree: shift

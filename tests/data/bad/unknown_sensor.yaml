@@ -1,0 +1,9 @@
+# expect: 7 skills.shift.target_dims.0
+sequence: x
+skills:
+  shift:
+    type: funnel
+    demo: {translate_m: 0.01, axis: x}
+    target_dims: [ring.strain.bend]
+    actuators: [thumb.tip]
+tree: shift

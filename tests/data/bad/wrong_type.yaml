@@ -1,0 +1,10 @@
+# expect: 8 skills.shift.threshold
+sequence: x
+skills:
+  shift:
+    type: funnel
+    demo: {translate_m: 0.01, axis: x}
+    target_dims: [ring.strain.*]
+    threshold: high
+    actuators: [thumb.tip]
+tree: shift

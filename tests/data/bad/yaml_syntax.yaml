@@ -1,0 +1,5 @@
+# expect: 5 (file)
+sequence: broken
+skills:
+  a: {type: open_loop, steps: [{set: {p: 0.1}}
+tree: a

@@ -1,0 +1,6 @@
+# expect: 6 tree.ticks
+sequence: x
+skills:
+  g: {type: open_loop, steps: [{set: {ring.proximal: 0.0}}]}
+tree: {timeout: g,
+       ticks: 0}
