@@ -187,8 +187,8 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_scene(args: argparse.Namespace) -> int:
-    from hand.render import render_frame, save_png
     from funnels.tree.rig import build_rig
+    from hand.render import render_frame, save_png
 
     sequence = _load(args)
     if sequence.head.scene.task != "cube":

@@ -46,6 +46,12 @@ class FunnelSkill:
     probe_amplitude: float = 0.04
     max_step: float | None = None  # per actuator and tick; default: the probe amplitude
     track: bool = False  # keep regulating after reaching the target (RUNNING until stopped from outside)
+    patience: int | None = None  # ticks without progress before another Jacobian; default 1, tracking 5
+
+    @property
+    def ticks_without_progress(self) -> int:
+        """A tracked target moves under the funnel's feet: one bad tick is no verdict on the Jacobian."""
+        return self.patience or (5 if self.track else 1)
 
 
 def buss_step(J: np.ndarray, e: np.ndarray) -> np.ndarray:
@@ -114,7 +120,7 @@ class FunnelController:
         self._used = 0
         self._previous_error: float | None = None
         self._probe: ProbeRun | None = None
-        self._held = False
+        self._stalled = 0
 
     # ------------------------------------------------------------------ public
     @property
@@ -171,6 +177,10 @@ class FunnelController:
             self.fail(f"out of ticks ({self.skill.max_ticks}) at error {self.error:.3f}")
             return
         if self._previous_error is not None and self.error >= self._previous_error:
+            self._stalled += 1
+        else:
+            self._stalled = 0
+        if self._stalled >= self.skill.ticks_without_progress:
             self.events.append(Event(self.ticks, "switch", self._jacobian_id, f"error {self.error:.4f} did not fall"))
             self._choose_jacobian(s, ds, a)  # steps at once with a stored one, or starts a probe
             return
@@ -179,9 +189,8 @@ class FunnelController:
     def _done(self, e: np.ndarray) -> bool:
         if self.error < self.skill.threshold and self.skill.track:
             self._previous_error = None  # on target: hold, and judge progress afresh when it drifts
-            self._held = True
+            self._stalled = 0
             return True
-        self._held = False
         if self.error < self.skill.threshold:
             self.status = Status.SUCCESS
             self.reason = (f"error {self.error:.4f} < {self.skill.threshold} after {self.ticks} ticks, "
@@ -197,6 +206,7 @@ class FunnelController:
             return
         self._used += 1
         self._previous_error = None
+        self._stalled = 0
         found = self.memory.nearest(s, ds, exclude=self._tried)
         if found is not None:
             self._tried.add(found)

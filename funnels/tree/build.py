@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import py_trees
+from py_trees.behaviour import Behaviour
 from py_trees.common import ParallelPolicy
 
 from funnels.controller import FunnelSkill
@@ -52,7 +53,7 @@ def funnel_skill(name: str, spec: FunnelSpec, sequence: Sequence, target_full: n
     control = sequence.head.control
     return FunnelSkill(name, dims, tuple(spec.actuators), target, spec.threshold,
                        spec.max_jacobians or control.max_jacobians, spec.max_ticks or control.max_ticks,
-                       spec.probe_amplitude, spec.max_step, spec.track)
+                       spec.probe_amplitude, spec.max_step, spec.track, spec.patience)
 
 
 class TreeBuilder:
@@ -62,10 +63,10 @@ class TreeBuilder:
         self.nodes: dict[int, NodeInfo] = {}  # id(behaviour) -> info
         self.leaves: list[RigLeaf] = []
 
-    def build(self) -> py_trees.behaviour.Behaviour:
+    def build(self) -> Behaviour:
         return self._node(self.sequence.tree, "0", 0)
 
-    def _node(self, node: Node, node_id: str, depth: int) -> py_trees.behaviour.Behaviour:
+    def _node(self, node: Node, node_id: str, depth: int) -> Behaviour:
         seq = self.sequence
         if isinstance(node, str) and node in seq.subtrees and node not in seq.skills:
             node = SubtreeNode(subtree=node)
@@ -74,14 +75,14 @@ class TreeBuilder:
             return inner
         if isinstance(node, str):
             return self._leaf(node, node_id, depth)
-        children: list[py_trees.behaviour.Behaviour]
+        children: list[Behaviour]
         if isinstance(node, SequenceNode | FallbackNode | ParallelNode):
-            kind = "sequence" if isinstance(node, SequenceNode) else "fallback" if isinstance(node, FallbackNode) else "parallel"
+            kind = {SequenceNode: "sequence", FallbackNode: "fallback", ParallelNode: "parallel"}[type(node)]
             items = getattr(node, kind)
             children = [self._node(c, f"{node_id}.{i}", depth + 1) for i, c in enumerate(items)]
             name = node.name or kind
             if kind == "sequence":
-                behaviour: py_trees.behaviour.Behaviour = py_trees.composites.Sequence(name, memory=True, children=children)
+                behaviour: Behaviour = py_trees.composites.Sequence(name, memory=True, children=children)
             elif kind == "fallback":
                 behaviour = py_trees.composites.Selector(name, memory=True, children=children)
             else:
@@ -118,12 +119,12 @@ class TreeBuilder:
         return leaf
 
 
-def ordered_nodes(root: py_trees.behaviour.Behaviour, nodes: dict[int, NodeInfo]) -> list[tuple[NodeInfo, py_trees.behaviour.Behaviour]]:
+def ordered_nodes(root: Behaviour, nodes: dict[int, NodeInfo]) -> list[tuple[NodeInfo, Behaviour]]:
     """Depth-first, parents before children: the order the tree is drawn in."""
     return [(nodes[id(b)], b) for b in _preorder(root)]
 
 
-def _preorder(root: py_trees.behaviour.Behaviour) -> list[py_trees.behaviour.Behaviour]:
+def _preorder(root: Behaviour) -> list[Behaviour]:
     out = [root]
     for child in root.children:
         out += _preorder(child)

@@ -49,6 +49,7 @@ class RunOptions:
     cache_dir: Path | None = None
     echo: Callable[[str], None] = field(default=lambda line: print(line, flush=True))
     should_stop: Callable[[], bool] = lambda: False
+    on_view: Callable[[int, str], None] | None = None  # receives the tree exactly as the live view draws it
 
 
 def prepare_memories(sequence: Sequence, rig: Rig, options: RunOptions) -> tuple[dict[str, FunnelMemory], list[str]]:
@@ -256,6 +257,7 @@ class _View:
     def __init__(self, options: RunOptions, nodes: list[dict[str, Any]]):
         self.nodes = nodes
         self.echo = options.echo
+        self.on_view = options.on_view
         self.live = None
         self._last: dict[str, str] = {}
         if options.live and sys.stdout.isatty():
@@ -265,16 +267,19 @@ class _View:
             self.live.start()
 
     def show(self, tick: int, states: dict[str, NodeState], builder: TreeBuilder) -> None:
+        view = f"tick {tick}\n" + render_tree(self.nodes, states)
+        if self.on_view is not None:
+            self.on_view(tick, view)
         if self.live is not None:
             from rich.text import Text
 
-            self.live.update(Text(f"tick {tick}\n" + render_tree(self.nodes, states)))
+            self.live.update(Text(view))
             return
         for leaf in builder.leaves:
             info = builder.nodes[id(leaf)]
             state = states[info.id]
             changed = self._last.get(info.id) != state.status
-            if changed and state.status != "INVALID" or (state.status == "RUNNING" and tick % 25 == 0):
+            if (changed and state.status != "INVALID") or (state.status == "RUNNING" and tick % 25 == 0):
                 self.echo(f"tick {tick:5d}  {leaf.name:<16} {state.status:<8} {state.message}")
             self._last[info.id] = state.status
 

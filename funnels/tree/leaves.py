@@ -121,15 +121,19 @@ class OpenLoopLeaf(RigLeaf):
         super().__init__(name, rig)
         self.spec, self.rate_hz = spec, rate_hz
         self._plan: list[np.ndarray] = []
+        self._columns: list[int] = []
 
     def initialise(self) -> None:
+        """Plans the ramps of its own actuators only: in a parallel, others move the rest."""
         actuators = tuple(self.rig.plant.actuators)
-        a = self.rig.plant.actuation()
+        names = sorted({name for step in self.spec.steps for name in step.set})
+        self._columns = [actuators.index(n) for n in names]
+        a = self.rig.plant.actuation()[self._columns]
         self._plan = []
         for step in self.spec.steps:
             goal = a.copy()
             for name, value in step.set.items():
-                goal[actuators.index(name)] = value
+                goal[names.index(name)] = value
             n_ramp = max(1, round(step.over_s * self.rate_hz))
             self._plan += [a + (goal - a) * (k / n_ramp) for k in range(1, n_ramp + 1)]
             self._plan += [goal] * round(step.hold_s * self.rate_hz)
@@ -142,7 +146,9 @@ class OpenLoopLeaf(RigLeaf):
             run.status, run.reason = "SUCCESS", f"trajectory done after {run.ticks} ticks"
             self.feedback_message = run.reason
             return Status.SUCCESS
-        self.rig.plant.command(self._plan[run.ticks])
+        command = self.rig.plant.actuation()
+        command[self._columns] = self._plan[run.ticks]
+        self.rig.plant.command(command)
         run.ticks += 1
         self.feedback_message = f"step {run.ticks}/{len(self._plan)}"
         return Status.RUNNING

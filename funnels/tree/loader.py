@@ -263,7 +263,8 @@ class _Resolver:
     def include(self, node: IncludeNode, where: tuple[Any, ...]) -> Node | None:
         target = (self.path.parent / node.include).resolve()
         if target in self.stack:
-            self.errors.add(where + ("include",), f"include cycle: {' -> '.join(p.name for p in (*self.stack, target))}")
+            cycle = " -> ".join(p.name for p in (*self.stack, target))
+            self.errors.add(where + ("include",), f"include cycle: {cycle}")
             return None
         if not target.exists():
             self.errors.add(where + ("include",), f"no such file: {node.include}")
@@ -273,7 +274,8 @@ class _Resolver:
         except SequenceError as error:
             self.errors.out.extend(error.errors)
             return None
-        for kind, mine, theirs in (("skills", self.skills, included.skills), ("subtrees", self.subtrees, included.subtrees)):
+        merges = (("skills", self.skills, included.skills), ("subtrees", self.subtrees, included.subtrees))
+        for kind, mine, theirs in merges:
             for name, value in theirs.items():
                 if name in mine and mine[name] != value:
                     self.errors.add(where + ("include",), f"{node.include} defines {kind[:-1]} {name!r} differently")

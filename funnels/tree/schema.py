@@ -57,6 +57,9 @@ class Control(Strict):
 class Demo(Strict):
     """The operator's motion of the object, in the palm frame, with the actuation held."""
 
+    model_config = ConfigDict(extra="forbid", frozen=True, json_schema_extra={"oneOf": [
+        {"required": ["translate_m"]}, {"required": ["rotate_deg"]}, {"required": ["push_n"]}]})
+
     translate_m: float = Field(0.0, ge=-0.05, le=0.05)
     rotate_deg: float = Field(0.0, ge=-180.0, le=180.0)
     push_n: float = Field(0.0, ge=-5.0, le=5.0)
@@ -76,6 +79,9 @@ class Entry(Strict):
 
 
 class FunnelSpec(Strict):
+    model_config = ConfigDict(extra="forbid", frozen=True,
+                              json_schema_extra={"anyOf": [{"required": ["demo"]}, {"required": ["target"]}]})
+
     type: Literal["funnel"]
     demo: Demo | None = None
     target: dict[str, float] | None = Field(None, description="an explicit Δs target per dimension")
@@ -89,6 +95,7 @@ class FunnelSpec(Strict):
     probe_amplitude: float = Field(0.04, gt=0.0, le=0.5)
     max_step: float | None = Field(None, gt=0.0, le=1.0)
     track: bool = Field(False, description="keep regulating after success (for parallels)")
+    patience: int | None = Field(None, ge=1, le=100, description="ticks without progress before a new Jacobian")
 
     @model_validator(mode="after")
     def _has_target(self) -> FunnelSpec:
@@ -114,6 +121,9 @@ class ErrorBelow(Strict):
 
 
 class ConditionSpec(Strict):
+    model_config = ConfigDict(extra="forbid", frozen=True, json_schema_extra={"oneOf": [
+        {"required": ["contact"]}, {"required": ["no_contact"]}, {"required": ["error_below"]}]})
+
     type: Literal["condition"]
     contact: list[str] | None = Field(None, description="SUCCESS while all these fingers touch the object")
     no_contact: list[str] | None = Field(None, description="SUCCESS while none of these touch it")

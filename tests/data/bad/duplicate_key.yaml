@@ -1,4 +1,4 @@
-# expect: 5 skills.g
+# expect: 5 skills.g ; schema-accepts: JSON has no duplicate keys
 sequence: x
 skills:
   g: {type: open_loop, steps: [{set: {ring.proximal: 0.0}}]}

@@ -1,3 +1,3 @@
-# expect: 3 tree.include
+# expect: 3 tree.include ; schema-accepts: references across the file or to other files
 sequence: a
 tree: {include: include_cycle_b.yaml}

@@ -1,4 +1,4 @@
-# expect: 4 tree.sequence.0.include
+# expect: 4 tree.sequence.0.include ; schema-accepts: references across the file or to other files
 sequence: x
 tree:
   sequence: [{include: nowhere.yaml}]

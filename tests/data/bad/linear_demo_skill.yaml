@@ -1,4 +1,4 @@
-# expect: 13 skills.a.demo
+# expect: 13 skills.a.demo ; schema-accepts: depends on scene.task
 sequence: x
 scene:
   task: linear

@@ -1,4 +1,4 @@
-# expect: 6 subtrees.a
+# expect: 6 subtrees.a ; schema-accepts: references across the file or to other files
 sequence: x
 skills:
   g: {type: open_loop, steps: [{set: {ring.proximal: 0.0}}]}

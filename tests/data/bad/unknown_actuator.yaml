@@ -1,4 +1,4 @@
-# expect: 10 skills.shift.actuators.1
+# expect: 10 skills.shift.actuators.1 ; schema-accepts: names are not the schema's to know
 sequence: x
 skills:
   shift:

@@ -1,4 +1,4 @@
-# expect: 4 scene.disabled_actuators.0
+# expect: 4 scene.disabled_actuators.0 ; schema-accepts: names are not the schema's to know
 sequence: x
 scene:
   disabled_actuators: [thumb.toe]

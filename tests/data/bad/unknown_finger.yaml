@@ -1,4 +1,4 @@
-# expect: 9 skills.shift.entry.contact.1
+# expect: 9 skills.shift.entry.contact.1 ; schema-accepts: names are not the schema's to know
 sequence: x
 skills:
   shift:

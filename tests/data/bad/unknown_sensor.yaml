@@ -1,4 +1,4 @@
-# expect: 7 skills.shift.target_dims.0
+# expect: 7 skills.shift.target_dims.0 ; schema-accepts: names are not the schema's to know
 sequence: x
 skills:
   shift:

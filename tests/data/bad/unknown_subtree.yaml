@@ -1,4 +1,4 @@
-# expect: 6 tree.sequence.1.subtree
+# expect: 6 tree.sequence.1.subtree ; schema-accepts: names are not the schema's to know
 sequence: x
 skills:
   g: {type: open_loop, steps: [{set: {ring.proximal: 0.0}}]}

@@ -1,0 +1,235 @@
+"""The behaviour tree on analytic plants: statuses and transitions, the log, the CLI, bad input."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import jsonschema
+import pytest
+import yaml
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from funnels.cli import main
+from funnels.tree.executor import RunOptions, run_sequence
+from funnels.tree.loader import SequenceError, load_sequence
+from funnels.tree.schema import json_schema
+
+ROOT = Path(__file__).resolve().parents[1]
+BAD = sorted((ROOT / "tests" / "data" / "bad").glob("*.yaml"))
+GOOD = sorted((ROOT / "sequences").glob("*.yaml"))
+
+LINEAR_SCENE = {
+    "task": "linear", "sensors": ["ring.strain.a", "ring.strain.b", "thumb.strain.a"], "actuators": ["p", "q"],
+    "jacobian": [[1.0, 0.2], [0.3, 1.0], [0.5, 0.5]], "start": [0.1, 0.1],
+}
+REACH = {"type": "funnel", "target": {"ring.strain.a": 0.5, "ring.strain.b": 0.6}, "target_dims": ["ring.strain.*"],
+         "actuators": ["p", "q"], "threshold": 0.02}
+LOWER = {"type": "funnel", "target": {"ring.strain.a": 0.3, "ring.strain.b": 0.35}, "target_dims": ["ring.strain.*"],
+         "actuators": ["p", "q"], "threshold": 0.02}
+IMPOSSIBLE = {"type": "funnel", "target": {"thumb.strain.a": 3.0}, "target_dims": ["thumb.strain.a"],
+              "actuators": ["p", "q"], "threshold": 0.02}
+
+
+def write(tmp_path: Path, skills: dict, tree, name: str = "t", **extra) -> Path:
+    doc = {"sequence": name, "scene": LINEAR_SCENE, "control": {"rate_hz": 5, "max_ticks": 2000},
+           "skills": skills, "tree": tree, **extra}
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return path
+
+
+def run(path: Path, **options) -> dict:
+    return run_sequence(load_sequence(path), RunOptions(echo=lambda line: None, **options))
+
+
+def statuses(report: dict) -> list[tuple[str, str]]:
+    return [(s["name"], s["status"]) for s in report["skills"]]
+
+
+def test_two_funnels_in_sequence_succeed_in_order(tmp_path):
+    report = run(write(tmp_path, {"reach": REACH, "lower": LOWER}, {"sequence": ["reach", "lower"]}))
+    assert report["status"] == "SUCCESS"
+    assert statuses(report) == [("reach", "SUCCESS"), ("lower", "SUCCESS")]
+    assert all(s["final_error"] < s["threshold"] for s in report["skills"])
+
+
+def test_failed_entry_condition_fails_the_funnel_with_its_reason_and_stops_the_sequence(tmp_path):
+    needs_thumb = {**REACH, "entry": {"contact": ["thumb"]}}  # thumb.strain.a is 0.1 at the start: below 1 %?
+    report = run(write(tmp_path, {"a": needs_thumb, "b": LOWER}, {"sequence": ["a", "b"]},
+                       control={"rate_hz": 5, "contact_threshold": 0.5}))
+    assert report["status"] == "FAILURE"
+    assert statuses(report) == [("a", "FAILURE")]
+    assert report["skills"][0]["reason"] == "entry condition failed: no contact on thumb"
+
+
+def test_fallback_runs_its_second_branch_after_the_first_fails(tmp_path):
+    report = run(write(tmp_path, {"impossible": IMPOSSIBLE, "reach": REACH}, {"fallback": ["impossible", "reach"]}))
+    assert report["status"] == "SUCCESS"
+    assert statuses(report) == [("impossible", "FAILURE"), ("reach", "SUCCESS")]
+    assert "no progress after 5 Jacobians" in report["skills"][0]["reason"]
+
+
+def test_retry_reruns_a_funnel_that_then_succeeds_from_its_refined_memory(tmp_path):
+    # max_ticks 9 is too short for probing (5 ticks) and converging; the second attempt reuses the
+    # Jacobian the first one stored and gets there.
+    tight = {**REACH, "max_ticks": 9, "threshold": 0.05}
+    report = run(write(tmp_path, {"reach": tight}, {"retry": "reach", "times": 3}))
+    assert report["status"] == "SUCCESS"
+    assert statuses(report) == [("reach", "FAILURE"), ("reach", "SUCCESS")]
+    first, second = report["skills"]
+    assert "out of ticks" in first["reason"]
+    assert first["jacobians_probed"] == 1 and second["jacobians_probed"] == 0 and second["jacobians_reused"] == 1
+
+
+def test_timeout_fails_after_exactly_n_ticks(tmp_path):
+    slow = {"type": "open_loop", "steps": [{"set": {"p": 0.9}, "over_s": 10.0}]}
+    report = run(write(tmp_path, {"slow": slow}, {"timeout": "slow", "ticks": 7}))
+    assert report["status"] == "FAILURE" and report["ticks"] == 7
+    assert report["skills"][0]["status"] == "INTERRUPTED" and report["skills"][0]["ticks"] == 7
+
+
+def test_parallel_of_a_tracking_funnel_and_a_trajectory_succeeds_when_the_trajectory_ends(tmp_path):
+    track = {"type": "funnel", "target": {"ring.strain.a": 0.4}, "target_dims": ["ring.strain.a"],
+             "actuators": ["p"], "threshold": 0.02, "track": True}
+    move = {"type": "open_loop", "steps": [{"set": {"q": 0.8}, "over_s": 6.0}]}
+    report = run(write(tmp_path, {"track": track, "move": move},
+                       {"parallel": ["track", "move"], "policy": "success_on_one"}))
+    # 30 ramp set-points, each held one period; the trajectory reports its end on the tick after the last
+    assert report["status"] == "SUCCESS" and report["ticks"] == 31
+    by_name = {s["name"]: s for s in report["skills"]}
+    assert by_name["move"]["status"] == "SUCCESS" and by_name["track"]["status"] == "INTERRUPTED"
+    assert by_name["track"]["final_error"] < 0.05  # it held ring.strain.a while q moved it away
+
+
+def test_inspect_at_tick_n_reproduces_the_live_view(tmp_path, capsys):
+    path = write(tmp_path, {"impossible": IMPOSSIBLE, "reach": REACH}, {"fallback": ["impossible", "reach"]})
+    views: dict[int, str] = {}
+    run(path, log=tmp_path / "run.jsonl", on_view=lambda tick, text: views.__setitem__(tick, text))
+    for tick in (1, 20, max(views)):
+        capsys.readouterr()
+        assert main(["inspect", str(tmp_path / "run.jsonl"), "--tick", str(tick)]) == 0
+        assert capsys.readouterr().out.rstrip("\n") == views[tick]
+
+
+def test_same_seed_same_ticks_statuses_and_report(tmp_path):
+    path = write(tmp_path, {"impossible": IMPOSSIBLE, "reach": REACH}, {"fallback": ["impossible", "reach"]})
+    a = run(path, log=tmp_path / "a.jsonl", frozen=True)
+    b = run(path, log=tmp_path / "b.jsonl", frozen=True)
+    a.pop("wall_time_s"), b.pop("wall_time_s")
+    assert a == b
+    assert (tmp_path / "a.jsonl").read_text() == (tmp_path / "b.jsonl").read_text()
+
+
+@pytest.mark.parametrize("path", BAD, ids=lambda p: p.name)
+def test_bad_file_is_rejected_with_its_line_and_field(path, capsys):
+    expected = path.read_text().splitlines()[0].removeprefix("# expect: ").split(" ; ")[0]
+    line, field = expected.split(" ", 1)
+    assert main(["validate", str(path)]) == 2
+    first = capsys.readouterr().err.splitlines()[0]
+    _, got_line, got_field, _ = first.rsplit(":", 3)[0], *first.split(":")[1:3], None
+    assert (got_line, got_field.strip()) == (line, field), first
+
+
+def test_good_files_validate(capsys):
+    assert main(["validate", *map(str, GOOD)]) == 0
+
+
+def _as_json(path: Path):
+    return json.loads(json.dumps(yaml.safe_load(path.read_text())))
+
+
+def test_json_schema_accepts_every_sequence_and_rejects_what_a_schema_can_know():
+    schema = json_schema()
+    jsonschema.Draft202012Validator.check_schema(schema)
+    for path in GOOD:
+        jsonschema.validate(_as_json(path), schema)
+    for path in BAD:
+        header = path.read_text().splitlines()[0]
+        if "schema-accepts" in header:
+            continue  # names, cross-references: `funnels validate` checks those (test above)
+        try:
+            document = _as_json(path)
+        except yaml.YAMLError:
+            continue  # not even YAML
+        with pytest.raises(jsonschema.ValidationError):
+            jsonschema.validate(document, schema)
+
+
+def test_show_writes_an_svg_of_the_tree(tmp_path):
+    out = tmp_path / "tree.svg"
+    assert main(["show", str(ROOT / "sequences" / "linear_demo.yaml"), "--format", "svg", "--out", str(out)]) == 0
+    text = out.read_text()
+    assert text.lstrip().startswith("<?xml") and "<svg" in text and "reach" in text and "relax" in text
+
+
+yaml_values = st.recursive(
+    st.none() | st.booleans() | st.integers(-5, 5) | st.floats(-2, 2, allow_nan=False) | st.text(max_size=8),
+    lambda children: st.lists(children, max_size=4) | st.dictionaries(
+        st.sampled_from(["sequence", "scene", "skills", "tree", "type", "funnel", "steps", "set", "fallback",
+                         "retry", "times", "ticks", "timeout", "demo", "target", "include", "subtree", "x"]),
+        children, max_size=4),
+    max_leaves=12)
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(document=yaml_values)
+def test_loader_raises_only_its_validation_error_on_random_documents(tmp_path, document):
+    path = tmp_path / "random.yaml"
+    path.write_text(yaml.safe_dump(document))
+    try:
+        load_sequence(path)
+    except SequenceError as error:
+        assert all(line.startswith(str(path)) for line in error.errors)
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_loader_raises_only_its_validation_error_on_mutated_good_files(tmp_path, data):
+    text = data.draw(st.sampled_from(GOOD)).read_text()
+    lines = text.splitlines()
+    i = data.draw(st.integers(0, len(lines) - 1))
+    mutation = data.draw(st.sampled_from(["delete", "duplicate", "garble", "indent", "value"]))
+    if mutation == "delete":
+        del lines[i]
+    elif mutation == "duplicate":
+        lines.insert(i, lines[i])
+    elif mutation == "garble":
+        junk = data.draw(st.sampled_from(["{", "]", ":", "- x", "&a", "*b", "!!python/object:os.system"]))
+        lines[i] = lines[i][: data.draw(st.integers(0, len(lines[i])))] + junk
+    elif mutation == "indent":
+        lines[i] = "  " + lines[i]
+    else:
+        lines[i] = lines[i].split(":")[0] + ": " + data.draw(st.sampled_from(["-1", "1e9", "[]", "{}", "nan", "'x'"]))
+    path = tmp_path / "mutated.yaml"
+    path.write_text("\n".join(lines) + "\n")
+    with contextlib.suppress(SequenceError):  # anything else escaping fails the test
+        load_sequence(path)
+
+
+def test_sigint_during_run_leaves_a_complete_log_and_an_interrupted_report(tmp_path):
+    long = {"type": "open_loop", "steps": [{"set": {"p": 0.1 + 0.01 * (k % 50)}, "over_s": 1.0, "hold_s": 60.0}
+                                           for k in range(60)]}
+    path = write(tmp_path, {"long": long}, "long", control={"rate_hz": 5, "max_ticks": 1_000_000})
+    log, report = tmp_path / "run.jsonl", tmp_path / "report.json"
+    process = subprocess.Popen([sys.executable, "-m", "funnels.cli", "run", str(path), "--no-live", "--log", str(log),
+                                "--report", str(report)], stdout=subprocess.PIPE, text=True, cwd=tmp_path,
+                               env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert process.stdout is not None
+    process.stdout.readline()  # the first progress line: the tree is running
+    time.sleep(0.2)
+    process.send_signal(signal.SIGINT)
+    assert process.wait(timeout=60) == 130
+    result = json.loads(report.read_text())
+    assert result["status"] == "INTERRUPTED" and result["skills"][0]["status"] == "INTERRUPTED"
+    records = [json.loads(line) for line in log.read_text().splitlines()]
+    end = {"record": "end", "status": "INTERRUPTED", "reason": "interrupted (SIGINT)", "ticks": result["ticks"]}
+    assert records[0]["record"] == "tree" and records[-1] == end
+    assert [r["tick"] for r in records[1:-1]] == list(range(1, result["ticks"] + 1))
