@@ -35,6 +35,23 @@ class MLP:
     y_mean: np.ndarray
     y_std: np.ndarray
 
+    def __post_init__(self) -> None:
+        """Folds the standardisation into the first and last layer: the per-tick path is three matmuls."""
+        W = list(self.weights)
+        W[0] = self.weights[0] / self.x_std[None, :]
+        W[1] = self.weights[1] - W[0] @ self.x_mean
+        W[-2] = self.weights[-2] * self.y_std[:, None]
+        W[-1] = self.weights[-1] * self.y_std + self.y_mean
+        self._folded = W
+
+    def predict_one(self, x: np.ndarray) -> np.ndarray:
+        """predict() for a single input vector, without the batch bookkeeping (the controller's hot path)."""
+        W = self._folded
+        h = x
+        for layer in range(0, len(W) - 2, 2):
+            h = np.tanh(W[layer] @ h + W[layer + 1])
+        return W[-2] @ h + W[-1]
+
     @staticmethod
     def shapes(n_in: int, hidden: tuple[int, ...], n_out: int) -> list[tuple[int, ...]]:
         sizes = [n_in, *hidden, n_out]
@@ -145,7 +162,7 @@ class FreeMotionModel:
     def predict(self, a: np.ndarray) -> np.ndarray:
         s = self.constants.copy()
         for net, (cols, rows) in zip(self.nets, self._index, strict=True):
-            s[rows] = net.predict(a[cols])[0]
+            s[rows] = net.predict_one(a[cols])
         return s
 
     def jacobian(self, a: np.ndarray) -> np.ndarray:

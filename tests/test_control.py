@@ -246,3 +246,11 @@ def test_large_memory_lookup_agrees_with_brute_force_on_funnel_like_data():
         agree += memory.nearest(q[:n_s], q[n_s:]) == exact
     assert memory._projection is not None  # the projected path was taken
     assert agree >= 48
+
+
+def test_single_input_fast_path_equals_batch_prediction():
+    rng = np.random.default_rng(6)
+    x = rng.uniform(0, 1, size=(60, 2))
+    net = MLP.fit(x, np.column_stack([x[:, 0] ** 2, np.sin(3 * x[:, 1])]), restarts=1)
+    for point in x[:5]:
+        np.testing.assert_allclose(net.predict_one(point), net.predict(point)[0], rtol=1e-12, atol=1e-12)
