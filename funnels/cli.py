@@ -210,6 +210,30 @@ def cmd_scene(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_experiment(args: argparse.Namespace) -> int:
+    import os
+
+    from rich.progress import Progress
+
+    from funnels.experiments import EXPERIMENTS, run_experiment
+
+    if args.name not in EXPERIMENTS:
+        print(f"funnels experiment: unknown experiment {args.name!r} (one of {', '.join(EXPERIMENTS)})",
+              file=sys.stderr)
+        return EXIT_BAD_INPUT
+    load_sequence(args.file)  # bad input exits 2 before anything runs
+    out = args.out or Path("experiments") / args.name
+    workers = args.workers or os.cpu_count() or 1
+    with Progress(disable=not sys.stderr.isatty()) as bar:
+        task = bar.add_task(f"{args.name}", total=None)
+        rows = run_experiment(args.name, Path(args.file), out, workers, args.seed, args.cache,
+                              progress=lambda done, total: bar.update(task, completed=done, total=total))
+    ok = sum(r["status"] == "SUCCESS" for r in rows)
+    print(json.dumps({"experiment": args.name, "succeeded": ok, "variations": len(rows),
+                      "csv": str(out / f"{args.name}.csv"), "plot": str(out / f"{args.name}.png")}))
+    return EXIT_OK
+
+
 def cmd_inspect(args: argparse.Namespace) -> int:
     try:
         log = RunLog.read(args.log)
@@ -288,6 +312,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--width", type=int, default=640)
     p.add_argument("--height", type=int, default=480)
     p.set_defaults(run=cmd_scene)
+    p = with_common(sub.add_parser("experiment", help="the paper's generalisation experiments"), sets=False)
+    p.add_argument("name", help="object-size | inclination | disabled")
+    p.add_argument("file", help="a sequence with one funnel skill, e.g. sequences/shift.yaml")
+    p.add_argument("--workers", type=int, default=None, help="processes (default: the cores)")
+    p.add_argument("--out", type=Path, default=None, help="output folder (default experiments/NAME)")
+    p.set_defaults(run=cmd_experiment)
     p = sub.add_parser("inspect", help="a run log's summary, or the tree at one tick")
     p.add_argument("log", type=Path)
     p.add_argument("--tick", type=int)

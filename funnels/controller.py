@@ -21,7 +21,7 @@ from enum import Enum
 import numpy as np
 
 from funnels.deformation import FreeMotionModel, Normaliser
-from funnels.jacobian import ProbeRun, deformation_jacobian
+from funnels.jacobian import BroydenUpdate, ProbeRun, deformation_jacobian
 from funnels.memory import FunnelMemory
 from funnels.plant import Plant, PlantFault
 
@@ -47,6 +47,7 @@ class FunnelSkill:
     max_step: float | None = None  # per actuator and tick; default: the probe amplitude
     track: bool = False  # keep regulating after reaching the target (RUNNING until stopped from outside)
     patience: int | None = None  # ticks without progress before another Jacobian; default 1, tracking 5
+    broyden: bool = False  # refine the Jacobian after every step with Broyden's secant update
 
     @property
     def ticks_without_progress(self) -> int:
@@ -121,6 +122,7 @@ class FunnelController:
         self._previous_error: float | None = None
         self._probe: ProbeRun | None = None
         self._stalled = 0
+        self._last_step: tuple[np.ndarray, np.ndarray] | None = None
 
     # ------------------------------------------------------------------ public
     @property
@@ -139,6 +141,11 @@ class FunnelController:
 
     def fail(self, reason: str) -> None:
         self.status, self.reason = Status.FAILURE, reason
+
+    @property
+    def target_normalised(self) -> np.ndarray:
+        """The target on the skill's dimensions, in normalised units (what ‖e‖ is measured in)."""
+        return self._target_n.copy()
 
     def current_error(self) -> np.ndarray:
         s, a = self.plant.read(), self.plant.actuation()
@@ -171,6 +178,7 @@ class FunnelController:
                 self.plant.command(command)
                 return
             self._finish_probe(s, ds, a)
+        self._refine(ds, a)
         if self._done(e):
             return
         if self.ticks >= self.skill.max_ticks and not self.skill.track:
@@ -235,8 +243,19 @@ class FunnelController:
         self._phase = "step"
         self._previous_error = None
 
+    def _refine(self, ds: np.ndarray, a: np.ndarray) -> None:
+        """Broyden: the step just taken says how Δs really answered; fold that into J (raw units)."""
+        if not self.skill.broyden or self._last_step is None or self._J is None:
+            return
+        a_before, ds_before = self._last_step
+        self._last_step = None
+        self._J = BroydenUpdate().update(self._J, a - a_before, ds - ds_before)
+
     def _step(self, a: np.ndarray, e: np.ndarray) -> None:
         assert self._J is not None
+        if self.skill.broyden:
+            ds = self.deformation.state(self.plant.read(), a)
+            self._last_step = (a.copy(), ds)
         J = self.deformation.normaliser.difference(self._J)[np.ix_(self._dims, self._cols)]
         da = np.clip(buss_step(J, e), -self._max_step, self._max_step)
         new = a.copy()

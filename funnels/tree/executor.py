@@ -217,8 +217,13 @@ def _tick_record(tick: int, time_s: float, states: dict[str, NodeState], builder
         "events": events,
     }
     if active is not None and active.controller is not None:
-        record.update(active=active.name, error=round(active.controller.error, 6),
-                      threshold=active.skill.threshold, jacobians=active.controller.jacobians_used)
+        c = active.controller
+        target_n = c.target_normalised
+        record.update(active=active.name, error=round(c.error, 6), threshold=active.skill.threshold,
+                      jacobians=c.jacobians_used,
+                      deformation={d: round(float(v), 6) for d, v in zip(active.skill.target_dims,
+                                                                          c.current_error() + target_n, strict=True)},
+                      target={d: round(float(v), 6) for d, v in zip(active.skill.target_dims, target_n, strict=True)})
     return record
 
 
