@@ -15,11 +15,13 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from funnels.calibration import calibrate
+from funnels.plant import PlantFault
 from funnels.deformation import FreeGroup, FreeMotionModel
 from hand.simulation import HandSimulation, Pose
 from hand.spec import DEFAULT_HAND, STRAIN_KINDS, HandSpec
 
 CUBE = "cube"
+LOST_DISTANCE_M = 0.06
 PLASTIC_DENSITY_KG_M3 = 660.0  # a 4.5 cm cube then weighs 60 g, as in the paper
 
 INITIAL_GRASP: dict[str, float] = {
@@ -73,6 +75,7 @@ class CubeScene(HandSimulation):
 
     def __init__(self, config: CubeSceneConfig = CubeSceneConfig(), spec: HandSpec = DEFAULT_HAND,
                  seed: int | None = 0):
+        self.start_pose: Pose | None = None  # where the formed grasp holds the cube
         super().__init__(spec, config.palm_inclination_deg, gravity=True,
                          sensor_noise_std=config.sensor_noise_std, seed=seed)
         self.config = config
@@ -87,6 +90,7 @@ class CubeScene(HandSimulation):
         mass = PLASTIC_DENSITY_KG_M3 * width**3
         position = cube_start_position(width) + np.asarray(cfg.cube_offset_m)
         rotation = Rotation.from_euler("z", cfg.cube_yaw_deg, degrees=True)
+        self.start_pose = None
         self.add_box(CUBE, (width, width, width), mass, position, rotation)
         self.form_grasp()
 
@@ -107,6 +111,14 @@ class CubeScene(HandSimulation):
 
     def cube_pose(self) -> Pose:
         return self.object_pose(CUBE)
+
+    def advance(self, seconds: float) -> None:
+        """As the hand's, and the cube must stay in the hand: a dropped cube is a PlantFault."""
+        super().advance(seconds)
+        if self.start_pose is not None:
+            distance = float(np.linalg.norm(self.cube_pose().position_m - self.start_pose.position_m))
+            if distance > LOST_DISTANCE_M:
+                raise PlantFault(f"object lost: the cube is {distance * 100:.0f} cm from where the grasp held it")
 
 
 def free_groups(spec: HandSpec) -> list[FreeGroup]:

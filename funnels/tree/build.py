@@ -53,7 +53,7 @@ def funnel_skill(name: str, spec: FunnelSpec, sequence: Sequence, target_full: n
     control = sequence.head.control
     return FunnelSkill(name, dims, tuple(spec.actuators), target, spec.threshold,
                        spec.max_jacobians or control.max_jacobians, spec.max_ticks or control.max_ticks,
-                       spec.probe_amplitude, spec.max_step, spec.track, spec.patience)
+                       spec.probe_amplitude, spec.max_step, spec.track, spec.patience, spec.broyden)
 
 
 class TreeBuilder:

@@ -96,6 +96,7 @@ class FunnelSpec(Strict):
     max_step: float | None = Field(None, gt=0.0, le=1.0)
     track: bool = Field(False, description="keep regulating after success (for parallels)")
     patience: int | None = Field(None, ge=1, le=100, description="ticks without progress before a new Jacobian")
+    broyden: bool = Field(False, description="refine the Jacobian after every step (Broyden's secant update)")
 
     @model_validator(mode="after")
     def _has_target(self) -> FunnelSpec:
