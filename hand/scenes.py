@@ -15,8 +15,8 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from funnels.calibration import calibrate
-from funnels.plant import PlantFault
 from funnels.deformation import FreeGroup, FreeMotionModel
+from funnels.plant import PlantFault
 from hand.simulation import HandSimulation, Pose
 from hand.spec import DEFAULT_HAND, STRAIN_KINDS, HandSpec
 
