@@ -113,7 +113,7 @@ class FunnelController:
         self._dims = np.array([sensors.index(d) for d in self.skill.target_dims])
         self._cols = [actuators.index(a) for a in self.skill.actuators]
         self._target_n = np.asarray(self.skill.target, float) / self.deformation.normaliser.span[self._dims]
-        self._max_step = self.skill.max_step or self.skill.probe_amplitude
+        self._max_step = self.skill.max_step or abs(self.skill.probe_amplitude)
         self._phase = "entry"
         self._J: np.ndarray | None = None
         self._jacobian_id: int | None = None
@@ -225,7 +225,7 @@ class FunnelController:
             self._step(a, self.deformation.normaliser.difference(ds)[self._dims] - self._target_n)
             return
         self._probe = ProbeRun(a, self._cols, self.skill.probe_amplitude)
-        detail = f"{len(self._cols)} actuators ±{self.skill.probe_amplitude}"
+        detail = f"{len(self._cols)} actuators ±{abs(self.skill.probe_amplitude)}"
         self.events.append(Event(self.ticks, "probe", None, detail))
         self._phase = "probe"
         self.plant.command(self._probe.tick(s, a))

@@ -77,7 +77,8 @@ class ProbeRun:
         i = self.columns[self._k]
         if self._phase == 0:
             self._s1 = s.copy()
-            step = self.amplitude if self.base[i] + self.amplitude <= 1.0 else -self.amplitude
+            # the amplitude's sign is the first direction explored; turn back at a bound
+            step = self.amplitude if 0.0 <= self.base[i] + self.amplitude <= 1.0 else -self.amplitude
             explore = self.base.copy()
             explore[i] = np.clip(self.base[i] + step, 0.0, 1.0)
             self._delta = explore[i] - self.base[i]

@@ -33,6 +33,16 @@ def render_frame(sim: HandSimulation, width: int = 480, height: int = 360,
     return np.asarray(rgba, np.uint8).reshape(height, width, 4)[:, :, :3]
 
 
+def render_world(sim: HandSimulation, eye: np.ndarray, target: np.ndarray, width: int = 480,
+                 height: int = 360) -> np.ndarray:
+    """An RGB image from a camera fixed in the world (for scenes where the hand moves)."""
+    view = sim.client.computeViewMatrix(list(eye), list(target), [0.0, 0.0, 1.0])
+    projection = sim.client.computeProjectionMatrixFOV(fov=45, aspect=width / height, nearVal=0.01, farVal=3.0)
+    _, _, rgba, _, _ = sim.client.getCameraImage(width, height, view, projection, renderer=pb.ER_TINY_RENDERER,
+                                                 lightDirection=[0.3, -0.4, 1.0], shadow=0)
+    return np.asarray(rgba, np.uint8).reshape(height, width, 4)[:, :, :3]
+
+
 def save_png(image: np.ndarray, path: str | Path) -> None:
     atomic_write(path, lambda f: Image.fromarray(image).save(f, format="PNG"))
 

@@ -90,9 +90,9 @@ class HandSimulation:
         c.setPhysicsEngineParameter(fixedTimeStep=self.dt_s, numSolverIterations=spec.integration.solver_iterations,
                                     deterministicOverlappingPairs=1, numSubSteps=0)
         c.setGravity(0.0, 0.0, -9.81 if self.gravity else 0.0)
-        orientation = palm_orientation(self.palm_inclination_deg).as_quat()
-        self.hand = c.loadURDF(self._urdf_path, [0.0, 0.0, HAND_HEIGHT_M], orientation, useFixedBase=True,
-                               flags=pb.URDF_USE_INERTIA_FROM_FILE)
+        position, orientation = self.mount_pose()
+        self.hand = c.loadURDF(self._urdf_path, list(position), list(orientation.as_quat()),
+                               useFixedBase=self.fixed_base, flags=pb.URDF_USE_INERTIA_FROM_FILE)
         names = {c.getJointInfo(self.hand, i)[1].decode(): i for i in range(c.getNumJoints(self.hand))}
         self._joint_ids = [names[j.name] for j in self.model.joints]
         self._ft_joint = names["wrist.ft"]
@@ -115,11 +115,22 @@ class HandSimulation:
                              contactDamping=m.contact_damping_ns_per_m, frictionAnchor=True)
             # The hand's links never collide with each other; filtering by group in the broadphase
             # is far cheaper than PyBullet's own multibody self-collision test.
-            group, mask = (HAND_GROUP, OBJECT_GROUP) if self.hand_collisions else (0, 0)
+            group, mask = (HAND_GROUP, OBJECT_GROUP | WORLD_GROUP) if self.hand_collisions else (0, 0)
             c.setCollisionFilterGroupMask(self.hand, link, group, mask)
         self.objects = {}
         self.time_s = 0.0
         self.steps = 0
+        self._build_surroundings()
+
+    # A hand on a fixed stand by default; scenes that carry it on an arm override these three.
+    fixed_base = True
+
+    def mount_pose(self) -> tuple[np.ndarray, Rotation]:
+        """Where the hand's wrist is placed when the world is built."""
+        return np.array([0.0, 0.0, HAND_HEIGHT_M]), palm_orientation(self.palm_inclination_deg)
+
+    def _build_surroundings(self) -> None:
+        """Bodies other than the hand (tables, arms); the cube scene adds its cube itself."""
 
     def add_box(self, name: str, size_m: tuple[float, float, float], mass_kg: float,
                 position_palm_m: np.ndarray, rotation_palm: Rotation | None = None,
@@ -157,7 +168,7 @@ class HandSimulation:
         """Back to a vented hand with no objects (scenes re-add theirs)."""
         self.sensor_model.reseed(seed)
         self._build_world()
-        self.valves.fill(np.zeros(len(self.actuators)))
+        self.valves.fill(np.zeros(len(self.valves.vented_kg)))
         for name in self._disabled:
             self.valves.disable(self.actuators.index(name))
 
@@ -227,7 +238,10 @@ class HandSimulation:
         return tuple(sorted(self._disabled))
 
     def palm_pose_world(self) -> tuple[np.ndarray, Rotation]:
-        return np.array([0.0, 0.0, HAND_HEIGHT_M]), palm_orientation(self.palm_inclination_deg)
+        if self.fixed_base:
+            return self.mount_pose()
+        position, quat = self.client.getBasePositionAndOrientation(self.hand)
+        return np.array(position), Rotation.from_quat(quat)
 
     def palm_to_world(self, position_m: np.ndarray, rotation: Rotation) -> tuple[list[float], list[float]]:
         origin, palm = self.palm_pose_world()

@@ -58,7 +58,7 @@ def prepare_memories(sequence: Sequence, rig: Rig, options: RunOptions) -> tuple
     recorded: list[str] = []
     plant = rig.plant
     for name, spec in sequence.skills.items():
-        if not isinstance(spec, FunnelSpec):
+        if not isinstance(spec, FunnelSpec) or spec.target_from is not None:
             continue
         path = sequence.memory_path(name)
         if path.exists() and not options.fresh:
@@ -75,6 +75,9 @@ def prepare_memories(sequence: Sequence, rig: Rig, options: RunOptions) -> tuple
             recorded.append(name)
             rig.restart()
         memories[name] = memory
+    for name, spec in sequence.skills.items():  # funnels that share another's target share its memory
+        if isinstance(spec, FunnelSpec) and spec.target_from is not None:
+            memories[name] = memories[spec.target_from]
     return memories, recorded
 
 
@@ -127,7 +130,7 @@ def run_sequence(sequence: Sequence, options: RunOptions, rig: Rig | None = None
 def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -> dict[str, Any]:
     control = sequence.head.control
     memories, recorded = prepare_memories(sequence, rig, options)
-    skills = {name: funnel_skill(name, spec, sequence, memories[name].targets.get(name))
+    skills = {name: funnel_skill(name, spec, sequence, memories[name].targets.get(spec.target_from or name))
               for name, spec in sequence.skills.items() if isinstance(spec, FunnelSpec)}
     builder = TreeBuilder(sequence, rig, memories, skills)
     root = builder.build()
@@ -139,6 +142,7 @@ def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -
     period = 1.0 / control.rate_hz
     status, reason, tick = "RUNNING", "", 0
     view = _View(options, tree_record)
+    slide = _SlideStats()
     seen_events: dict[int, int] = {}
     try:
         for tick in range(1, control.max_ticks + 1):
@@ -149,7 +153,9 @@ def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -
             rig.clock = tick
             root.tick_once()
             states = {info.id: NodeState(b.status.value, b.feedback_message) for info, b in ordered}
-            log.write(_tick_record(tick, tick * period, states, builder, rig, seen_events))
+            record = _tick_record(tick, tick * period, states, builder, rig, seen_events)
+            log.write(record)
+            slide.observe(record, ordered)
             view.show(tick, states, builder)
             if options.record is not None and rig.frame is not None:
                 frames.append(rig.frame())
@@ -173,8 +179,11 @@ def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -
         _mark_running(builder, "interrupted (SIGINT)", "INTERRUPTED")
     if not options.frozen:
         for name, memory in memories.items():
-            memory.save(sequence.memory_path(name))
+            if not sequence.skills[name].target_from:
+                memory.save(sequence.memory_path(name))
     report = _report(sequence, options, status, reason, tick, tick * period, wall_start, builder, recorded)
+    if slide.forces:
+        report["slide"] = slide.summary()
     log.write({"record": "end", "status": status, "reason": reason, "ticks": tick})
     log.close()
     if options.report is not None:
@@ -216,6 +225,8 @@ def _tick_record(tick: int, time_s: float, states: dict[str, NodeState], builder
         "actuation": [round(float(x), 6) for x in rig.plant.actuation()],
         "events": events,
     }
+    if rig.measure is not None:
+        record["measure"] = rig.measure()
     if active is not None and active.controller is not None:
         c = active.controller
         target_n = c.target_normalised
@@ -254,6 +265,42 @@ def _report(sequence: Sequence, options: RunOptions, status: str, reason: str, t
     return {"sequence": sequence.name, "status": status, "reason": reason, "seed": options.seed, "ticks": ticks,
             "sim_time_s": round(sim_time_s, 3), "wall_time_s": round(time.perf_counter() - wall_start, 2),
             "demonstrations_recorded": recorded, "overrides": sequence.overrides, "skills": skills}
+
+
+class _SlideStats:
+    """The report's `slide` section: over the ticks a node named `slide` runs, the wrist's normal force
+    and how far the object went; the target is the force when the slide began (what `press` reached)."""
+
+    def __init__(self) -> None:
+        self.before: list[float] = []
+        self.forces: list[float] = []
+        self.x: list[float] = []
+        self.contact: list[float] = []
+        self.penetration: list[float] = []
+
+    def observe(self, record: dict[str, Any], ordered: list) -> None:
+        measure = record.get("measure")
+        if measure is None or "force_n" not in measure:
+            return
+        ids = {info.id for info, _ in ordered if info.name == "slide"}
+        running = any(n["id"] in ids and n["status"] == "RUNNING" for n in record["nodes"])
+        if running:
+            self.forces.append(measure["force_n"])
+            self.x.append(measure["object_x_m"])
+            self.contact.append(measure.get("hand_contact_n", float("nan")))
+            self.penetration.append(measure.get("penetration_m", 0.0))
+        elif not self.forces:
+            self.before = [*self.before[-2:], measure["force_n"]]
+
+    def summary(self) -> dict[str, Any]:
+        target = float(np.mean(self.before)) if self.before else float("nan")
+        forces = np.array(self.forces)
+        return {"distance_m": round(self.x[-1] - self.x[0], 4),
+                "force_n": {"target": round(target, 3), "mean": round(float(forces.mean()), 3),
+                            "min": round(float(forces.min()), 3), "max": round(float(forces.max()), 3)},
+                "ticks": len(self.forces), "contact_lost_ticks": int(sum(c < 0.01 for c in self.contact)),
+                "max_penetration_m": round(max(self.penetration), 5),
+                "force_series_n": [round(f, 3) for f in self.forces]}
 
 
 class _View:

@@ -57,6 +57,8 @@ class Sequence:
 
     def memory_path(self, skill: str) -> Path:
         spec = self.skills[skill]
+        if getattr(spec, "target_from", None):
+            return self.memory_path(spec.target_from)
         relative = spec.memory or f"memories/{self.name}.{skill}.npz"
         return (self.path.parent / relative).resolve()
 
@@ -330,10 +332,12 @@ def _check_names(head: SequenceHead, skills: dict[str, Any], subtrees: dict[str,
                     errors.add(where + ("target", dim), f"unknown sensor {dim!r}")
                 elif not any(fnmatch.fnmatch(dim, p) for p in skill.target_dims):
                     errors.add(where + ("target", dim), f"{dim!r} is not one of the target_dims")
-            if skill.target is not None and skill.demo is None:
+            if skill.target is not None and skill.demo is None and skill.target_from is None:
                 missing = [d for p in skill.target_dims for d in fnmatch.filter(sensors, p) if d not in skill.target]
                 if missing:
                     errors.add(where + ("target",), f"no target value for {', '.join(missing)}")
+            if skill.target_from is not None and not isinstance(skills.get(skill.target_from), FunnelSpec):
+                errors.add(where + ("target_from",), f"{skill.target_from!r} is not a funnel skill")
             if skill.demo is not None and head.scene.task == "linear":
                 errors.add(where + ("demo",), "a linear scene has no object to demonstrate with: give target")
         elif isinstance(skill, OpenLoopSpec):

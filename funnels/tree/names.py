@@ -30,4 +30,5 @@ def names_for_scene(scene: Scene) -> PlantNames:
         return PlantNames(tuple(scene.actuators), sensors, fingers_of(sensors))
     from hand.spec import DEFAULT_HAND
 
-    return PlantNames(DEFAULT_HAND.actuators, DEFAULT_HAND.sensors, (*fingers_of(DEFAULT_HAND.sensors), "palm"))
+    actuators = DEFAULT_HAND.actuators + (("arm.x", "arm.y", "arm.z") if scene.task == "table" else ())
+    return PlantNames(actuators, DEFAULT_HAND.sensors, (*fingers_of(DEFAULT_HAND.sensors), "palm"))

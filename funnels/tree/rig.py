@@ -35,6 +35,7 @@ class Rig:
     finger_rows: dict[str, list[int]] = field(default_factory=dict)
     close: Callable[[], None] = lambda: None
     clock: int = 0  # the executor's tick, for the records leaves keep
+    measure: Callable[[], dict[str, float]] | None = None  # what the log records every tick (forces, positions)
 
     def __post_init__(self) -> None:
         sensors = tuple(self.plant.sensors)
@@ -59,6 +60,8 @@ def select_dims(sensors: tuple[str, ...], patterns: list[str]) -> tuple[str, ...
 def build_rig(scene: Scene, seed: int, cache_dir: Path | None = None, show_progress: bool = True) -> Rig:
     if scene.task == "linear":
         return _linear_rig(scene)
+    if scene.task == "table":
+        return _table_rig(scene, seed, cache_dir, show_progress)
     return _cube_rig(scene, seed, cache_dir, show_progress)
 
 
@@ -102,3 +105,46 @@ def _cube_rig(scene: Scene, seed: int, cache_dir: Path | None, show_progress: bo
     return Rig(sim, Deformation(free, normaliser), free.fingerprint, restart=lambda: sim.reset(seed),
                demonstrate=run_demo, object_pose=pose, true_contacts=lambda: sim.contacts(CUBE),
                frame=lambda: render_frame(sim, 320, 240), close=sim.close)
+
+
+def _table_rig(scene: Scene, seed: int, cache_dir: Path | None, show_progress: bool) -> Rig:
+    import dataclasses
+
+    from hand.demonstrator import Demonstration, demonstrate
+    from hand.scenes import calibrate_hand
+    from hand.sensors import nominal_ranges
+    from hand.table import TableScene
+
+    free = calibrate_hand(cache_dir=cache_dir, show_progress=show_progress)
+    sim = TableScene(scene.object, seed=seed)
+    for name in scene.disabled_actuators:
+        sim.disable(name)
+    free = dataclasses.replace(free, actuators=tuple(sim.actuators))  # the arm has no free model: ∂f/∂arm = 0
+    ranges = nominal_ranges(sim.spec, sim.model)
+    normaliser = Normaliser(-ranges / 2, ranges / 2)
+
+    def run_demo(demo: Demo) -> list[np.ndarray]:
+        motion = Demonstration(translate_m=demo.translate_m, rotate_deg=demo.rotate_deg, push_n=demo.push_n,
+                               axis=demo.axis, over_s=demo.over_s)
+        return demonstrate(sim, "object", motion)
+
+    def pose() -> tuple[np.ndarray, Rotation]:
+        p = sim.object_pose("object")
+        return p.position_m, p.rotation
+
+    def measure() -> dict[str, float]:
+        x, y, z = sim.object_position()
+        touching = sum(v for k, v in sim.contacts("object").items() if k != "palm")
+        return {"force_n": round(sim.normal_force_n(), 4), "object_x_m": round(float(x), 5),
+                "hand_contact_n": round(touching, 4),
+                "object_y_m": round(float(y), 5), "penetration_m": round(sim.penetration_into_table_m(), 5)}
+
+    def frame() -> np.ndarray:
+        from hand.render import render_world
+
+        x = float(sim.palm_pose_world()[0][0])
+        return render_world(sim, np.array([x + 0.05, -0.45, 0.25]), np.array([x, -0.02, 0.04]), 320, 240)
+
+    return Rig(sim, Deformation(free, normaliser), free.fingerprint, restart=lambda: sim.reset(seed),
+               demonstrate=run_demo, object_pose=pose, true_contacts=lambda: sim.contacts("object"),
+               measure=measure, frame=frame, close=sim.close)

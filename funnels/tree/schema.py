@@ -22,7 +22,8 @@ Fraction = Annotated[float, Field(ge=0.0, le=1.0)]
 class Scene(Strict):
     """Where the skills run. `cube`: the simulated hand holding a cube; `linear`: s = J·a (for trying trees)."""
 
-    task: Literal["cube", "linear"] = "cube"
+    task: Literal["cube", "linear", "table"] = "cube"
+    object: Literal["low", "mid", "tall"] = Field("mid", description="table task: the object to slide (3, 5, 8 cm)")
     cube_width_m: float = Field(0.045, ge=0.02, le=0.07, description="cube edge length")
     palm_inclination_deg: float = Field(0.0, ge=0.0, lt=360.0, description="rotation about the forearm axis")
     disabled_actuators: list[str] = Field(default_factory=list, description="stay vented, ignore commands")
@@ -80,7 +81,8 @@ class Entry(Strict):
 
 class FunnelSpec(Strict):
     model_config = ConfigDict(extra="forbid", frozen=True,
-                              json_schema_extra={"anyOf": [{"required": ["demo"]}, {"required": ["target"]}]})
+                              json_schema_extra={"anyOf": [{"required": ["demo"]}, {"required": ["target"]},
+                                                           {"required": ["target_from"]}]})
 
     type: Literal["funnel"]
     demo: Demo | None = None
@@ -92,16 +94,20 @@ class FunnelSpec(Strict):
     memory: str | None = Field(None, description="the funnel's .npz, relative to this file")
     max_jacobians: int | None = Field(None, ge=1, le=100)
     max_ticks: int | None = Field(None, ge=1, le=1_000_000)
-    probe_amplitude: float = Field(0.04, gt=0.0, le=0.5)
+    probe_amplitude: float = Field(0.04, ge=-0.5, le=0.5,
+                                   description="Δa of the probes; a negative one explores downwards first")
     max_step: float | None = Field(None, gt=0.0, le=1.0)
     track: bool = Field(False, description="keep regulating after success (for parallels)")
     patience: int | None = Field(None, ge=1, le=100, description="ticks without progress before a new Jacobian")
     broyden: bool = Field(False, description="refine the Jacobian after every step (Broyden's secant update)")
+    target_from: str | None = Field(None, description="use that funnel's target and memory (the same funnel)")
 
     @model_validator(mode="after")
     def _has_target(self) -> FunnelSpec:
-        if self.demo is None and self.target is None:
-            raise ValueError("a funnel needs a target: give demo or target")
+        if self.probe_amplitude == 0.0:
+            raise ValueError("probe_amplitude must not be 0")
+        if self.demo is None and self.target is None and self.target_from is None:
+            raise ValueError("a funnel needs a target: give demo, target or target_from")
         return self
 
 

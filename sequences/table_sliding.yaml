@@ -1,0 +1,34 @@
+# Table-top sliding (Sec. V-G, Fig. 7): the hand on a Franka Panda presses an object and slides it.
+# press: lower the hand (arm.z) until the ring finger's demonstrated deformation is reached, with
+# one probed Jacobian of arm.z. slide: the arm moves 25 cm sideways (open loop, arm.x) while a
+# tracking funnel keeps the same deformation with arm.z and the same Jacobian; the table falls away
+# under the slide (3°), so without feedback the hand would lose the object.
+# `--set scene.object=low|mid|tall` chooses the object (3, 5, 8 cm).
+sequence: table_sliding
+scene: {task: table, object: mid}
+control: {rate_hz: 5, max_ticks: 400}
+skills:
+  press:
+    type: funnel
+    demo: {translate_m: -0.025, axis: z, over_s: 1.5}  # the operator lifts the object 1.5 cm into the fingers
+    target_dims: [ring.strain.proximal, ring.strain.distal]  # what pressing bends; one actuator reaches two
+    actuators: [arm.z]
+    threshold: 0.01
+    probe_amplitude: -0.03  # explore downwards first: lifting would lose the contact the Jacobian needs
+    max_jacobians: 2
+    memory: memories/table.press.npz
+  hold:
+    type: funnel
+    target_from: press          # the same funnel: press's target and its Jacobian
+    target_dims: [ring.strain.proximal, ring.strain.distal]  # what pressing bends; one actuator reaches two
+    actuators: [arm.z]
+    threshold: 0.01
+    probe_amplitude: -0.03  # explore downwards first: lifting would lose the contact the Jacobian needs
+    track: true
+  sideways:
+    type: open_loop
+    steps: [{set: {arm.x: 0.9167}, over_s: 10.0}]  # +25 cm (arm.x spans ±30 cm)
+tree:
+  sequence:
+    - press
+    - {parallel: [hold, sideways], policy: success_on_one, name: slide}

@@ -1,0 +1,22 @@
+# The baseline for table_sliding.yaml: the same press, then the same sideways trajectory with the
+# deformation feedback switched off (arm.z stays where press left it).
+sequence: table_sliding_open_loop
+scene: {task: table, object: mid}
+control: {rate_hz: 5, max_ticks: 400}
+skills:
+  press:
+    type: funnel
+    demo: {translate_m: -0.025, axis: z, over_s: 1.5}
+    target_dims: [ring.strain.proximal, ring.strain.distal]  # what pressing bends; one actuator reaches two
+    actuators: [arm.z]
+    threshold: 0.01
+    probe_amplitude: -0.03  # explore downwards first: lifting would lose the contact the Jacobian needs
+    max_jacobians: 2
+    memory: memories/table_open_loop.press.npz
+  sideways:
+    type: open_loop
+    steps: [{set: {arm.x: 0.9167}, over_s: 10.0}]
+tree:
+  sequence:
+    - press
+    - {parallel: [sideways], policy: success_on_one, name: slide}
