@@ -215,8 +215,19 @@ def cmd_experiment(args: argparse.Namespace) -> int:
 
     from rich.progress import Progress
 
-    from funnels.experiments import EXPERIMENTS, run_experiment
+    from funnels.experiments import EXPERIMENTS, run_experiment, run_table_sliding
 
+    if args.name == "table-sliding":
+        load_sequence(args.file)
+        baseline = args.baseline or Path(args.file).with_name(Path(args.file).stem + "_open_loop.yaml")
+        load_sequence(baseline)
+        out = args.out or Path("experiments") / args.name
+        rows = run_table_sliding(Path(args.file), Path(baseline), out, args.workers or os.cpu_count() or 1,
+                                 args.seed, args.cache)
+        print(json.dumps({"experiment": args.name, "runs": [
+            {k: r[k] for k in ("sequence", "object", "status")} for r in rows],
+            "csv": str(out / "table-sliding.csv"), "plot": str(out / "table-sliding.png")}))
+        return EXIT_OK
     if args.name not in EXPERIMENTS:
         print(f"funnels experiment: unknown experiment {args.name!r} (one of {', '.join(EXPERIMENTS)})",
               file=sys.stderr)
@@ -313,10 +324,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--height", type=int, default=480)
     p.set_defaults(run=cmd_scene)
     p = with_common(sub.add_parser("experiment", help="the paper's generalisation experiments"), sets=False)
-    p.add_argument("name", help="object-size | inclination | disabled")
+    p.add_argument("name", help="object-size | inclination | disabled | table-sliding")
     p.add_argument("file", help="a sequence with one funnel skill, e.g. sequences/shift.yaml")
     p.add_argument("--workers", type=int, default=None, help="processes (default: the cores)")
     p.add_argument("--out", type=Path, default=None, help="output folder (default experiments/NAME)")
+    p.add_argument("--baseline", type=Path, default=None,
+                   help="table-sliding: the sequence without feedback (default FILE's *_open_loop.yaml)")
     p.set_defaults(run=cmd_experiment)
     p = sub.add_parser("inspect", help="a run log's summary, or the tree at one tick")
     p.add_argument("log", type=Path)

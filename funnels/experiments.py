@@ -177,3 +177,78 @@ def plot(name: str, path: Path, rows: list[dict[str, Any]]) -> None:
     from funnels.files import atomic_write
 
     atomic_write(path, lambda f: f.write(buffer.getvalue()))
+
+
+# ------------------------------------------------------------------------------------ table sliding
+SLIDE_OBJECTS = ("low", "mid", "tall")
+
+
+def _slide_job(job: tuple[str, str, int, str | None, str]) -> dict[str, Any]:
+    file, obj, seed, cache, memory = job
+    sequence = load_sequence(Path(file), [f"scene.object={obj}",
+                                          *(f"skills.{n}.memory={memory}" for n, s in
+                                            load_sequence(Path(file)).skills.items()
+                                            if isinstance(s, FunnelSpec) and s.target_from is None)])
+    report = run_sequence(sequence, RunOptions(seed=seed, cache_dir=Path(cache) if cache else None, frozen=True,
+                                               echo=lambda line: None))
+    press = next((s for s in report["skills"] if s["name"] == "press"), {})
+    return {"object": obj, "sequence": sequence.name, "status": report["status"], "reason": report["reason"],
+            "slide": report.get("slide"), "press_jacobians_probed": press.get("jacobians_probed")}
+
+
+def run_table_sliding(file: Path, baseline: Path, out: Path, workers: int, seed: int = 0,
+                      cache_dir: Path | None = None) -> list[dict[str, Any]]:
+    """Each object with the feedback (FILE) and without (the baseline), a CSV and Fig. 7's force plot."""
+    out.mkdir(parents=True, exist_ok=True)
+    jobs = [(str(f), obj, seed, str(cache_dir) if cache_dir else None, str((out / f"memory-{k}-{obj}.npz").resolve()))
+            for k, f in enumerate((file, baseline)) for obj in SLIDE_OBJECTS]
+    if workers <= 1:
+        rows = [_slide_job(job) for job in jobs]
+    else:
+        with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
+            rows = list(pool.map(_slide_job, jobs))
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(["sequence", "object", "status", "distance_m", "target_n", "mean_n", "min_n", "max_n",
+                     "in_band", "contact_lost_ticks", "max_penetration_m"])
+    for r in rows:
+        s = r["slide"] or {}
+        f = s.get("force_n", {})
+        in_band = bool(f) and f["min"] >= f["target"] - 1.0 and f["max"] <= f["target"] + 1.0
+        writer.writerow([r["sequence"], r["object"], r["status"], s.get("distance_m"), f.get("target"), f.get("mean"),
+                         f.get("min"), f.get("max"), in_band, s.get("contact_lost_ticks"), s.get("max_penetration_m")])
+    atomic_write_text(out / "table-sliding.csv", buffer.getvalue())
+    _plot_slides(rows, out / "table-sliding.png")
+    return rows
+
+
+def _plot_slides(rows: list[dict[str, Any]], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(SLIDE_OBJECTS), figsize=(10, 3.4), dpi=110, sharey=True)
+    heights = {"low": "3 cm", "mid": "5 cm", "tall": "8 cm"}
+    for ax, obj in zip(axes, SLIDE_OBJECTS, strict=True):
+        for r in (r for r in rows if r["object"] == obj and r["slide"]):
+            s = r["slide"]
+            t = [k * 0.2 for k in range(len(s["force_series_n"]))]
+            feedback = "open_loop" not in r["sequence"]
+            ax.plot(t, s["force_series_n"], "-" if feedback else "--", color="C0" if feedback else "C3",
+                    label="deformation feedback" if feedback else "open loop (no feedback)")
+            if feedback:
+                target = s["force_n"]["target"]
+                ax.axhline(target, color="k", lw=0.8)
+                ax.axhspan(target - 1, target + 1, color="C0", alpha=0.08)
+        ax.set_title(f"{obj} object ({heights[obj]})")
+        ax.set_xlabel("time during the 25 cm slide (s)")
+    axes[0].set_ylabel("wrist normal force (N)")
+    axes[0].legend(fontsize=7, loc="lower left")
+    fig.tight_layout()
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png")
+    plt.close(fig)
+    from funnels.files import atomic_write
+
+    atomic_write(path, lambda f: f.write(buffer.getvalue()))

@@ -16,6 +16,7 @@ skills:
     threshold: 0.01
     probe_amplitude: -0.03  # explore downwards first: lifting would lose the contact the Jacobian needs
     max_jacobians: 2
+    patience: 2  # the arm reaches a new target within one period, the fingers a little later
     memory: memories/table.press.npz
   hold:
     type: funnel

@@ -22,8 +22,8 @@ RING = tuple(f"ring.strain.{k}" for k in ("proximal", "distal", "twist", "latera
 
 
 @pytest.fixture(scope="module")
-def free(tmp_path_factory):
-    return calibrate_hand(cache_dir=tmp_path_factory.mktemp("calibration"), show_progress=False)
+def free(calibration_cache):
+    return calibrate_hand(cache_dir=calibration_cache, show_progress=False)
 
 
 def test_free_model_fits_held_out_free_motion_of_every_finger(free):

@@ -1,0 +1,40 @@
+"""Table-top sliding on the Franka Panda (the paper's Fig. 7): judged by the object and the wrist force."""
+
+from pathlib import Path
+
+import pytest
+
+from funnels.experiments import run_table_sliding
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory, calibration_cache):
+    out = tmp_path_factory.mktemp("table")
+    rows = run_table_sliding(ROOT / "sequences" / "table_sliding.yaml",
+                             ROOT / "sequences" / "table_sliding_open_loop.yaml", out, workers=2,
+                             cache_dir=calibration_cache)
+    return {(r["sequence"], r["object"]): r for r in rows}
+
+
+@pytest.mark.parametrize("obj", ["low", "mid", "tall"])
+def test_feedback_slides_the_object_twenty_cm_with_the_force_in_a_two_newton_band(runs, obj):
+    run = runs[("table_sliding", obj)]
+    assert run["status"] == "SUCCESS", run["reason"]
+    assert run["press_jacobians_probed"] == 1  # press: one probed Jacobian of arm.z
+    slide = run["slide"]
+    assert slide["distance_m"] >= 0.20
+    force = slide["force_n"]
+    assert force["target"] > 0.5  # the hand really presses
+    assert force["target"] - 1.0 <= force["min"] and force["max"] <= force["target"] + 1.0, force
+    assert slide["max_penetration_m"] <= 0.005  # never through the table
+
+
+def test_without_feedback_the_force_leaves_the_band_for_at_least_one_object(runs):
+    left = []
+    for obj in ("low", "mid", "tall"):
+        force = runs[("table_sliding_open_loop", obj)]["slide"]["force_n"]
+        if force["min"] < force["target"] - 1.0 or force["max"] > force["target"] + 1.0:
+            left.append(obj)
+    assert left, "the open-loop slide kept the force in the band: the feedback would not be seen to matter"
