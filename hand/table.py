@@ -82,7 +82,7 @@ class TableScene(HandSimulation):
 
     def start_palm_position(self) -> np.ndarray:
         """The palm's centre above the object, before the fingertip clearance is measured."""
-        sx, sy, sz = self.obj.size_m
+        sz = self.obj.size_m[2]
         return np.array([START_X, OBJECT_Y + 0.09, self.table_height(START_X) + sz + 0.06])
 
     def mount_pose(self) -> tuple[np.ndarray, Rotation]:
@@ -128,7 +128,7 @@ class TableScene(HandSimulation):
         self.command(np.concatenate([self._hand_vector(SLIDE_GRASP), np.full(3, 0.5)]))
         HandSimulation.advance(self, 1.0)
         # bring the hand down until its ring fingertip hangs `clearance_m` above where the object's top will be
-        sx, sy, sz = self.obj.size_m
+        sx, _, sz = self.obj.size_m
         tip = self._ring_tip()
         highest_top = self.table_height(tip[0]) + sz + sx / 2 * abs(np.tan(np.radians(TABLE_SLOPE_DEG)))
         drop = tip[2] - self.clearance_m - highest_top

@@ -133,7 +133,7 @@ def _table_rig(scene: Scene, seed: int, cache_dir: Path | None, show_progress: b
         return p.position_m, p.rotation
 
     def measure() -> dict[str, float]:
-        x, y, z = sim.object_position()
+        x, y, _ = sim.object_position()
         touching = sum(v for k, v in sim.contacts("object").items() if k != "palm")
         return {"force_n": round(sim.normal_force_n(), 4), "object_x_m": round(float(x), 5),
                 "hand_contact_n": round(touching, 4),
