@@ -2,7 +2,7 @@
 # press: lower the hand (arm.z) until the ring finger's demonstrated deformation is reached, with
 # one probed Jacobian of arm.z. slide: the arm moves 25 cm sideways (open loop, arm.x) while a
 # tracking funnel keeps the same deformation with arm.z and the same Jacobian; the table falls away
-# under the slide (3°), so without feedback the hand would lose the object.
+# under the slide (6°, 2.6 cm over 25 cm), so without feedback the force decays and leaves its band.
 # `--set scene.object=low|mid|tall` chooses the object (3, 5, 8 cm).
 sequence: table_sliding
 scene: {task: table, object: mid}
