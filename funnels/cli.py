@@ -17,6 +17,7 @@ from types import FrameType
 
 from funnels.deformation import ModelFileError
 from funnels.files import atomic_write, atomic_write_text
+from funnels.tree.build import describe_tree
 from funnels.tree.loader import SequenceError, load_sequence
 from funnels.tree.status import RunLog, render_tree
 
@@ -48,40 +49,6 @@ def cmd_schema(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _structure(sequence) -> list[dict]:
-    """The tree's nodes as `show` draws them, without building a plant."""
-    from funnels.tree.schema import FallbackNode, ParallelNode, RetryNode, SequenceNode, SubtreeNode, TimeoutNode
-
-    out: list[dict] = []
-
-    def walk(node, node_id: str, depth: int) -> None:
-        if isinstance(node, str) and node in sequence.subtrees and node not in sequence.skills:
-            node = SubtreeNode(subtree=node)
-        if isinstance(node, SubtreeNode):
-            walk(sequence.subtrees[node.subtree], node_id, depth)
-            return
-        if isinstance(node, str):
-            out.append({"id": node_id, "name": node, "kind": sequence.skills[node].type, "depth": depth})
-            return
-        for kind, cls in (("sequence", SequenceNode), ("fallback", FallbackNode), ("parallel", ParallelNode)):
-            if isinstance(node, cls):
-                label = f"parallel ({node.policy})" if kind == "parallel" else kind
-                out.append({"id": node_id, "name": node.name or kind, "kind": label, "depth": depth})
-                for i, child in enumerate(getattr(node, kind)):
-                    walk(child, f"{node_id}.{i}", depth + 1)
-                return
-        if isinstance(node, RetryNode):
-            out.append({"id": node_id, "name": node.name or f"retry ×{node.times}", "kind": "retry", "depth": depth})
-            walk(node.retry, f"{node_id}.0", depth + 1)
-        elif isinstance(node, TimeoutNode):
-            out.append({"id": node_id, "name": node.name or f"timeout {node.ticks} ticks", "kind": "timeout",
-                        "depth": depth})
-            walk(node.timeout, f"{node_id}.0", depth + 1)
-
-    walk(sequence.tree, "0", 0)
-    return out
-
-
 def to_dot(name: str, nodes: list[dict]) -> str:
     shapes = {"sequence": "box", "fallback": "octagon", "retry": "diamond", "timeout": "diamond"}
     lines = [f'digraph "{name}" {{', '  rankdir=TB; node [fontname="Helvetica", fontsize=11];']
@@ -100,7 +67,7 @@ def to_dot(name: str, nodes: list[dict]) -> str:
 
 def cmd_show(args: argparse.Namespace) -> int:
     sequence = _load(args)
-    nodes = _structure(sequence)
+    nodes = describe_tree(sequence)
     if args.format in ("unicode", "ascii"):
         text = render_tree(nodes, None, args.format) + "\n"
         if args.out:

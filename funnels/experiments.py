@@ -135,15 +135,19 @@ def write_outputs(name: str, out: Path, rows: list[dict[str, Any]], learnt: dict
 def summary_table(name: str, rows: list[dict[str, Any]], learnt: dict[str, Any]) -> str:
     ok = sum(r["status"] == "SUCCESS" for r in rows)
     lines = [f"**{name}**: {ok}/{len(rows)} succeeded. Learning run: {learnt['status']}, "
-             f"{learnt['jacobians_probed']} Jacobians probed, {learnt['iterations']} iterations, cube "
-             f"{learnt['dx_m'] * 1000:+.1f} mm along x.", "",
+             f"{learnt['jacobians_probed']} Jacobians probed, {learnt['iterations']} iterations, object "
+             f"{_mm(learnt['dx_m'])} mm along x.", "",
              "| variation | status | Jacobians (probed) | iterations | sim s | cube Δx mm | note |",
              "|---|---|---|---|---|---|---|"]
     for r in rows:
         note = "" if r["status"] == "SUCCESS" else r["reason"]
         lines.append(f"| {r['variation']} | {r['status']} | {r['jacobians']} ({r['jacobians_probed']}) | "
-                     f"{r['iterations']} | {r['sim_time_s']:.1f} | {r['dx_m'] * 1000:+.1f} | {note} |")
+                     f"{r['iterations']} | {r['sim_time_s']:.1f} | {_mm(r['dx_m'])} | {note} |")
     return "\n".join(lines) + "\n"
+
+
+def _mm(metres: float) -> str:
+    return "n/a" if metres != metres else f"{metres * 1000:+.1f}"  # NaN: the plant has no object
 
 
 def plot(name: str, path: Path, rows: list[dict[str, Any]]) -> None:

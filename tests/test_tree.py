@@ -233,3 +233,13 @@ def test_sigint_during_run_leaves_a_complete_log_and_an_interrupted_report(tmp_p
     end = {"record": "end", "status": "INTERRUPTED", "reason": "interrupted (SIGINT)", "ticks": result["ticks"]}
     assert records[0]["record"] == "tree" and records[-1] == end
     assert [r["tick"] for r in records[1:-1]] == list(range(1, result["ticks"] + 1))
+
+
+def test_show_draws_the_same_tree_the_run_logs(tmp_path):
+    from funnels.tree.build import describe_tree
+
+    path = ROOT / "sequences" / "linear_demo.yaml"
+    log = tmp_path / "run.jsonl"
+    run_sequence(load_sequence(path), RunOptions(echo=lambda line: None, log=log, frozen=True))
+    logged = json.loads(log.read_text().splitlines()[0])["nodes"]
+    assert describe_tree(load_sequence(path)) == logged

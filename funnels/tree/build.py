@@ -7,6 +7,7 @@ gets a stable id from its position (`0`, `0.1`, `0.1.2`), which the log and `ins
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import py_trees
@@ -117,6 +118,42 @@ class TreeBuilder:
         self.nodes[id(leaf)] = NodeInfo(node_id, name, leaf.kind, depth)
         self.leaves.append(leaf)
         return leaf
+
+
+def describe_tree(sequence: Sequence) -> list[dict[str, Any]]:
+    """The tree's nodes (id, name, kind, depth) in drawing order, without building a plant.
+
+    The same ids and names as `TreeBuilder` gives the nodes it builds (a test holds them equal), so
+    `funnels show` draws what `funnels run` logs.
+    """
+    out: list[dict[str, Any]] = []
+
+    def walk(node: Node, node_id: str, depth: int) -> None:
+        if isinstance(node, str) and node in sequence.subtrees and node not in sequence.skills:
+            node = SubtreeNode(subtree=node)
+        if isinstance(node, SubtreeNode):
+            walk(sequence.subtrees[node.subtree], node_id, depth)
+            return
+        if isinstance(node, str):
+            out.append({"id": node_id, "name": node, "kind": sequence.skills[node].type, "depth": depth})
+            return
+        for kind, cls in (("sequence", SequenceNode), ("fallback", FallbackNode), ("parallel", ParallelNode)):
+            if isinstance(node, cls):
+                label = f"parallel ({node.policy})" if kind == "parallel" else kind
+                out.append({"id": node_id, "name": node.name or kind, "kind": label, "depth": depth})
+                for i, child in enumerate(getattr(node, kind)):
+                    walk(child, f"{node_id}.{i}", depth + 1)
+                return
+        if isinstance(node, RetryNode):
+            out.append({"id": node_id, "name": node.name or f"retry ×{node.times}", "kind": "retry", "depth": depth})
+            walk(node.retry, f"{node_id}.0", depth + 1)
+        elif isinstance(node, TimeoutNode):
+            out.append({"id": node_id, "name": node.name or f"timeout {node.ticks} ticks", "kind": "timeout",
+                        "depth": depth})
+            walk(node.timeout, f"{node_id}.0", depth + 1)
+
+    walk(sequence.tree, "0", 0)
+    return out
 
 
 def ordered_nodes(root: Behaviour, nodes: dict[int, NodeInfo]) -> list[tuple[NodeInfo, Behaviour]]:
