@@ -195,9 +195,10 @@ def _slide_job(job: tuple[str, str, int, str | None, str]) -> dict[str, Any]:
                                             if isinstance(s, FunnelSpec) and s.target_from is None)])
     report = run_sequence(sequence, RunOptions(seed=seed, cache_dir=Path(cache) if cache else None, frozen=True,
                                                echo=lambda line: None))
-    press = next((s for s in report["skills"] if s["name"] == "press"), {})
+    probed = {s["name"]: s.get("jacobians_probed") for s in report["skills"]}
     return {"object": obj, "sequence": sequence.name, "status": report["status"], "reason": report["reason"],
-            "slide": report.get("slide"), "press_jacobians_probed": press.get("jacobians_probed")}
+            "slide": report.get("slide"), "press_jacobians_probed": probed.get("press"),
+            "hold_jacobians_probed": probed.get("hold")}
 
 
 def run_table_sliding(file: Path, baseline: Path, out: Path, workers: int, seed: int = 0,

@@ -26,6 +26,7 @@ skills:
     threshold: 0.01
     probe_amplitude: -0.03  # explore downwards first: lifting would lose the contact the Jacobian needs
     track: true
+    patience: 100           # keep press's Jacobian the whole slide: probing mid-slide would jolt the force
   sideways:
     type: open_loop
     steps: [{set: {arm.x: 0.9167}, over_s: 10.0}]  # +25 cm (arm.x spans ±30 cm)

@@ -22,7 +22,8 @@ def runs(tmp_path_factory, calibration_cache):
 def test_feedback_slides_the_object_twenty_cm_with_the_force_in_a_two_newton_band(runs, obj):
     run = runs[("table_sliding", obj)]
     assert run["status"] == "SUCCESS", run["reason"]
-    assert run["press_jacobians_probed"] == 1  # press: one probed Jacobian of arm.z
+    assert run["press_jacobians_probed"] == 1  # press: one probed Jacobian of arm.z ...
+    assert run["hold_jacobians_probed"] == 0  # ... and the slide keeps the force with that same one
     slide = run["slide"]
     assert slide["distance_m"] >= 0.20
     force = slide["force_n"]
