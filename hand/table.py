@@ -29,6 +29,7 @@ PANDA_BASE = np.array([0.0, -0.50, 0.0])
 PANDA_HOME = (0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785)
 PANDA_FORCES_N = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
 TABLE_TOP_Z = 0.0
+OBJECT_SURFACE_FRICTION = 0.9  # card and foam boxes; against the silicone fingers (1.0) that is 0.9
 CONTROL_PERIOD_S = 0.2  # arm targets are interpolated over one period of the 5 Hz controller
 FLANGE_TO_PALM_M = 0.075  # the palm's outer face sits this far below the Panda hand link
 START_X = -0.12
@@ -48,9 +49,9 @@ class SlideObject:
 
 
 OBJECTS = {  # light boxes (card and foam), as in the paper's video; different masses and frictions
-    "low": SlideObject("low", (0.08, 0.06, 0.03), 0.06, 0.25),
-    "mid": SlideObject("mid", (0.07, 0.06, 0.05), 0.08, 0.28),
-    "tall": SlideObject("tall", (0.06, 0.06, 0.08), 0.07, 0.30),
+    "low": SlideObject("low", (0.08, 0.06, 0.03), 0.06, 0.20),
+    "mid": SlideObject("mid", (0.07, 0.06, 0.05), 0.08, 0.22),
+    "tall": SlideObject("tall", (0.06, 0.06, 0.08), 0.07, 0.25),
 }
 
 SLIDE_GRASP = {"ring.proximal": 0.25, "ring.distal": 0.15, "middle.proximal": 0.25, "middle.distal": 0.15,
@@ -86,7 +87,7 @@ class TableScene(HandSimulation):
         return np.array([START_X, OBJECT_Y + 0.09, self.table_height(START_X) + sz + 0.06])
 
     def mount_pose(self) -> tuple[np.ndarray, Rotation]:
-        # palm down (palm z = world −z), fingers along world −y... towards the robot's side
+        """Palm down (palm z is world −z); the fingers point along world −y, towards the robot."""
         return self.start_palm_position(), Rotation.from_euler("x", 180, degrees=True)
 
     def _build_surroundings(self) -> None:
@@ -96,8 +97,11 @@ class TableScene(HandSimulation):
         shape = c.createCollisionShape(pb.GEOM_BOX, halfExtents=half)
         visual = c.createVisualShape(pb.GEOM_BOX, halfExtents=half, rgbaColor=[0.6, 0.45, 0.3, 1])
         tilt = Rotation.from_euler("y", -TABLE_SLOPE_DEG, degrees=True)
-        self.table = c.createMultiBody(0, shape, visual, list(tilt.apply([0.0, 0.0, -half[2]])) , list(tilt.as_quat()))
-        c.changeDynamics(self.table, -1, lateralFriction=self.obj.friction_on_table)
+        self.table = c.createMultiBody(0, shape, visual, list(tilt.apply([0.0, 0.0, -half[2]])), list(tilt.as_quat()))
+        # Bullet multiplies the two bodies' coefficients: with the object's surface at
+        # OBJECT_SURFACE_FRICTION, this table gives the object its friction_on_table, and the
+        # silicone fingers (1.0) grip the object with OBJECT_SURFACE_FRICTION.
+        c.changeDynamics(self.table, -1, lateralFriction=self.obj.friction_on_table / OBJECT_SURFACE_FRICTION)
         c.setCollisionFilterGroupMask(self.table, -1, WORLD_GROUP, OBJECT_GROUP | 1)
         self.panda = c.loadURDF("franka_panda/panda.urdf", list(PANDA_BASE), useFixedBase=True)
         for link in range(-1, c.getNumJoints(self.panda)):
@@ -142,7 +146,7 @@ class TableScene(HandSimulation):
         self.add_box("object", self.obj.size_m, self.obj.mass_kg, np.zeros(3))
         body = self.objects["object"]
         c.resetBasePositionAndOrientation(body, list(centre), list(tilt.as_quat()))
-        c.changeDynamics(body, -1, lateralFriction=self.obj.friction_on_table)
+        c.changeDynamics(body, -1, lateralFriction=OBJECT_SURFACE_FRICTION)
         HandSimulation.advance(self, 1.5)
         self._force_samples = []
         self.time_s = 0.0

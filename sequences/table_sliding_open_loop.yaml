@@ -9,7 +9,7 @@ skills:
     demo: {translate_m: -0.025, axis: z, over_s: 1.5}
     target_dims: [ring.strain.proximal, ring.strain.distal]  # what pressing bends; one actuator reaches two
     actuators: [arm.z]
-    threshold: 0.01
+    threshold: 0.02
     probe_amplitude: -0.03  # explore downwards first: lifting would lose the contact the Jacobian needs
     max_jacobians: 2
     patience: 2  # the arm reaches a new target within one period, the fingers a little later
