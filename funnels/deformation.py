@@ -248,10 +248,6 @@ class Normaliser:
         widen = np.maximum(np.asarray(min_span) - (hi - lo), 0.0) / 2
         return cls(lo - widen, hi + widen)
 
-    def extended(self, *arrays: np.ndarray) -> Normaliser:
-        data = np.vstack([np.atleast_2d(a) for a in arrays])
-        return Normaliser(np.minimum(self.lo, data.min(0)), np.maximum(self.hi, data.max(0)))
-
     @property
     def span(self) -> np.ndarray:
         return self.hi - self.lo

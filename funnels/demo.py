@@ -1,8 +1,7 @@
 """Demonstrations → targets (Sec. V-D): the last Δs of a demonstration, on the skill's dimensions.
 
 During a demonstration the actuation is held fixed while the operator moves the object, so every
-change in Δs is the deformation that the object's motion caused. The readings also widen the
-normaliser: the demonstration is where the strains the skill cares about actually move.
+change in Δs is the deformation that the object's motion caused.
 """
 
 from __future__ import annotations
@@ -11,7 +10,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from funnels.deformation import FreeMotionModel, Normaliser
+from funnels.deformation import FreeMotionModel
 
 
 def target_from_demonstration(readings: Sequence[np.ndarray], held_actuation: np.ndarray,
@@ -21,6 +20,3 @@ def target_from_demonstration(readings: Sequence[np.ndarray], held_actuation: np
         raise ValueError("a demonstration with no readings has no target")
     return free.deformation(np.asarray(readings[-1]), held_actuation)
 
-
-def widen_normaliser(normaliser: Normaliser, readings: Sequence[np.ndarray]) -> Normaliser:
-    return normaliser.extended(*readings)

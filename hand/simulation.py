@@ -35,9 +35,6 @@ class Pose:
     position_m: np.ndarray
     rotation: Rotation
 
-    def euler_deg(self) -> np.ndarray:
-        return self.rotation.as_euler("xyz", degrees=True)
-
 
 def palm_orientation(inclination_deg: float) -> Rotation:
     """Palm inclination: rotation about the forearm axis (palm y); 0° is palm up."""
@@ -149,9 +146,6 @@ class HandSimulation:
         self.objects[name] = body
         return body
 
-    def remove_object(self, name: str) -> None:
-        self.client.removeBody(self.objects.pop(name))
-
     def close(self) -> None:
         if self.client is not None:
             self.client.disconnect()
@@ -221,11 +215,6 @@ class HandSimulation:
                 if point[8] < -limit:
                     raise PlantFault(f"deep penetration: {name} {-point[8] * 1000:.1f} mm into "
                                      f"{self.link_group.get(point[4], 'body') if point[2] == self.hand else 'body'}")
-
-    def set_joint_angles(self, theta: np.ndarray) -> None:
-        """Teleport the joints (at rest): scene set-up and tests, never during control."""
-        for jid, value in zip(self._joint_ids, theta, strict=True):
-            self.client.resetJointState(self.hand, jid, float(value), 0.0)
 
     # ----------------------------------------------------------------- what only a simulator knows
     def disable(self, actuator: str) -> None:

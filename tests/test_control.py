@@ -254,3 +254,12 @@ def test_single_input_fast_path_equals_batch_prediction():
     net = MLP.fit(x, np.column_stack([x[:, 0] ** 2, np.sin(3 * x[:, 1])]), restarts=1)
     for point in x[:5]:
         np.testing.assert_allclose(net.predict_one(point), net.predict(point)[0], rtol=1e-12, atol=1e-12)
+
+
+def test_normaliser_from_data_spans_the_data_and_widens_a_channel_that_did_not_move():
+    data = np.array([[0.0, 1.0, 5.0], [2.0, 1.0, 7.0]])
+    normaliser = Normaliser.from_data(data, min_span=0.5)
+    np.testing.assert_allclose(normaliser.lo, [0.0, 0.75, 5.0])
+    np.testing.assert_allclose(normaliser.hi, [2.0, 1.25, 7.0])
+    np.testing.assert_allclose(normaliser.absolute(np.array([1.0, 1.0, 6.0])), [0.5, 0.5, 0.5])
+    np.testing.assert_allclose(normaliser.difference(np.array([1.0, 0.5, 1.0])), [0.5, 1.0, 0.5])

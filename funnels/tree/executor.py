@@ -12,9 +12,7 @@ clean stop: the running leaves are terminated, the log and report are written, s
 from __future__ import annotations
 
 import json
-import os
 import sys
-import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -26,7 +24,7 @@ import py_trees
 from py_trees.common import Status
 
 from funnels.demo import target_from_demonstration
-from funnels.files import atomic_write_text
+from funnels.files import AtomicTextStream, atomic_write_text
 from funnels.memory import FunnelMemory
 from funnels.plant import PlantFault
 from funnels.tree.build import TreeBuilder, funnel_skill, ordered_nodes
@@ -90,28 +88,19 @@ def _describe(demo: Any) -> str:
 
 
 class _LogWriter:
-    """JSON Lines to a temporary file beside the log, renamed over it when the run ends."""
+    """JSON Lines, one record a line, in place only when the run ends (atomically)."""
 
     def __init__(self, path: Path | None):
-        self.path = path
-        self._file = None
-        if path is not None:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            fd, self._tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-            self._file = os.fdopen(fd, "w")
+        self._stream = AtomicTextStream(path) if path is not None else None
 
     def write(self, record: dict[str, Any]) -> None:
-        if self._file is not None:
-            self._file.write(json.dumps(record, separators=(",", ":")) + "\n")
+        if self._stream is not None:
+            self._stream.write(json.dumps(record, separators=(",", ":")) + "\n")
 
     def close(self) -> None:
-        if self._file is not None and self.path is not None:
-            self._file.close()
-            mask = os.umask(0)
-            os.umask(mask)
-            os.chmod(self._tmp, 0o666 & ~mask)
-            os.replace(self._tmp, self.path)
-            self._file = None
+        if self._stream is not None:
+            self._stream.commit()
+            self._stream = None
 
 
 def run_sequence(sequence: Sequence, options: RunOptions, rig: Rig | None = None) -> dict[str, Any]:
