@@ -15,10 +15,10 @@ skills:
   clamp:
     # squeeze the cube between thumb and middle and ring fingers: the operator presses it into them
     type: funnel
-    demo: {push_n: 0.8, axis: y, over_s: 1.5}
+    demo: {push_n: 1.5, axis: y, over_s: 1.5}
     target_dims: [middle.strain.proximal, middle.strain.distal, ring.strain.proximal, ring.strain.distal]
     actuators: [thumb.tip, thumb.scaffold.1]
-    threshold: 0.02
+    threshold: 0.01
     entry: {contact: [thumb, ring]}
     memory: memories/cube.clamp.npz
   spin:

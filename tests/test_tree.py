@@ -243,3 +243,24 @@ def test_show_draws_the_same_tree_the_run_logs(tmp_path):
     run_sequence(load_sequence(path), RunOptions(echo=lambda line: None, log=log, frozen=True))
     logged = json.loads(log.read_text().splitlines()[0])["nodes"]
     assert describe_tree(load_sequence(path)) == logged
+
+
+def test_a_skills_object_delta_covers_only_its_own_ticks(tmp_path):
+    """Stopping the whole tree at the end must not move the end of skills that finished earlier."""
+    import numpy as np
+    from scipy.spatial.transform import Rotation
+
+    from funnels.tree.rig import build_rig
+
+    slow = {"type": "open_loop", "steps": [{"set": {"p": 0.9}, "over_s": 60.0}]}
+    path = write(tmp_path, {"reach": REACH, "lower": LOWER, "slow": slow}, {"sequence": ["reach", "lower", "slow"]},
+                 control={"rate_hz": 5, "max_ticks": 60})  # the tick limit stops the tree during `slow`
+    sequence = load_sequence(path)
+    rig = build_rig(sequence.head.scene, seed=0)
+    rig.object_pose = lambda: (np.array([0.001 * rig.clock, 0.0, 0.0]), Rotation.identity())  # 1 mm a tick
+    report = run_sequence(sequence, RunOptions(echo=lambda line: None, frozen=True), rig=rig)
+    assert report["status"] == "FAILURE" and "tick limit" in report["reason"]
+    reach, lower, slow = report["skills"]
+    assert slow["status"] == "INTERRUPTED"
+    assert reach["object_delta"]["translation_m"][0] == pytest.approx(0.001 * (reach["ticks"] - 1))
+    assert lower["object_delta"]["translation_m"][0] == pytest.approx(0.001 * (lower["ticks"] - 1))

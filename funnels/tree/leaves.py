@@ -35,6 +35,7 @@ class Execution:
     jacobians_reused: int = 0
     final_error: float | None = None
     threshold: float | None = None
+    ended: bool = False
     start_pose: tuple[np.ndarray, object] | None = field(default=None, repr=False)
     end_pose: tuple[np.ndarray, object] | None = field(default=None, repr=False)
 
@@ -56,9 +57,11 @@ class RigLeaf(py_trees.behaviour.Behaviour):
         return run
 
     def _end(self, new_status: Status) -> None:
-        if not self.executions:
+        """Closes the present execution once: a later stop of the whole tree must not move its end."""
+        if not self.executions or self.executions[-1].ended:
             return
         run = self.executions[-1]
+        run.ended = True
         run.end_pose = self.rig.object_pose() if self.rig.object_pose else None
         if run.status == "RUNNING":
             run.status = "INTERRUPTED" if new_status == Status.INVALID else new_status.value
