@@ -30,7 +30,7 @@ def main() -> None:
         inertia_floor_kgm2=integration.inertia_floor_kgm2 * scale,
         joint_damping_nms_per_rad=integration.joint_damping_nms_per_rad * scale))
     sim = CubeScene(CubeSceneConfig(), spec)
-    base = initial_actuation_vector(spec, sim.config.initial_actuation)
+    base = initial_actuation_vector(spec, sim.config.actuation)
     rng = np.random.default_rng(0)
     start = sim.cube_pose().position_m
     period = 0.2

@@ -17,6 +17,7 @@ from types import FrameType
 
 from funnels.deformation import ModelFileError
 from funnels.files import atomic_write, atomic_write_text
+from funnels.plant import PlantFault
 from funnels.tree.build import describe_tree
 from funnels.tree.loader import SequenceError, load_sequence
 from funnels.tree.status import RunLog, render_tree
@@ -109,12 +110,13 @@ def cmd_demo(args: argparse.Namespace) -> int:
     if not isinstance(spec, FunnelSpec) or spec.demo is None:
         print(f"{args.file}: skills.{args.skill}: not a funnel skill with a demo", file=sys.stderr)
         return EXIT_BAD_INPUT
-    rig = build_rig(sequence.head.scene, args.seed, args.cache)
     try:
-        only = {args.skill: spec}
-        sequence.skills, everything = only, sequence.skills
-        memories, _ = prepare_memories(sequence, rig, _options(args, fresh=True))
-        sequence.skills = everything
+        rig = build_rig(sequence.head.scene, args.seed, args.cache)
+    except PlantFault as fault:
+        print(f"funnels demo: plant fault while forming the scene: {fault.reason}; nothing stored", file=sys.stderr)
+        return EXIT_FAILURE
+    try:
+        memories, _ = prepare_memories(sequence, rig, _options(args, fresh=True), only={args.skill})
         path = sequence.memory_path(args.skill)
         memory = memories[args.skill]
         if path.exists():  # keep the funnel already learnt; replace only the target
@@ -122,9 +124,13 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
             stored = FunnelMemory.load(path, tuple(rig.plant.sensors), tuple(rig.plant.actuators), rig.fingerprint)
             stored.targets[args.skill] = memory.targets[args.skill]
+            stored.demo_starts[args.skill] = memory.demo_starts[args.skill]
             memory = stored
         memory.save(path)
         print(f"demonstration target of {args.skill} stored in {path}")
+    except PlantFault as fault:
+        print(f"funnels demo: plant fault: {fault.reason}; nothing stored", file=sys.stderr)
+        return EXIT_FAILURE
     finally:
         rig.close()
     return EXIT_OK
@@ -154,8 +160,9 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_scene(args: argparse.Namespace) -> int:
+    from funnels.images import save_png
     from funnels.tree.rig import build_rig
-    from hand.render import render_frame, save_png
+    from hand.render import render_frame
 
     sequence = _load(args)
     if sequence.head.scene.task != "cube":
@@ -182,8 +189,12 @@ def cmd_experiment(args: argparse.Namespace) -> int:
 
     from rich.progress import Progress
 
-    from funnels.experiments import EXPERIMENTS, run_experiment, run_table_sliding
+    from funnels.experiments import EXPERIMENTS, check_overrides, run_experiment, run_table_sliding, the_funnel
 
+    if args.set and args.name == "table-sliding":
+        print("funnels experiment table-sliding: --set is not taken (it runs two files and three objects)",
+              file=sys.stderr)
+        return EXIT_BAD_INPUT
     if args.name == "table-sliding":
         load_sequence(args.file)
         baseline = args.baseline or Path(args.file).with_name(Path(args.file).stem + "_open_loop.yaml")
@@ -195,17 +206,39 @@ def cmd_experiment(args: argparse.Namespace) -> int:
             {k: r[k] for k in ("sequence", "object", "status")} for r in rows],
             "csv": str(out / "table-sliding.csv"), "plot": str(out / "table-sliding.png")}))
         return EXIT_OK
+    if args.name == "robustness":
+        from funnels.experiments import run_robustness
+
+        _load(args)  # bad input, overrides included, exits 2 before anything runs
+        out = args.out or Path("experiments") / args.name
+        with Progress(disable=not sys.stderr.isatty()) as bar:
+            task = bar.add_task("robustness", total=args.seeds)
+            rows = run_robustness(Path(args.file), out, args.seeds, args.workers or os.cpu_count() or 1, args.cache,
+                                  progress=lambda done, total: bar.update(task, completed=done, total=total),
+                                  overrides=tuple(args.set or ()), first_seed=args.seed)
+        print(json.dumps({"experiment": "robustness", "seeds": args.seeds,
+                          "runs_succeeded": len({r["seed"] for r in rows if r["run_status"] == "SUCCESS"}),
+                          "csv": str(out / "robustness.csv"), "table": str(out / "robustness.md")}))
+        return EXIT_OK
     if args.name not in EXPERIMENTS:
         print(f"funnels experiment: unknown experiment {args.name!r} (one of {', '.join(EXPERIMENTS)})",
               file=sys.stderr)
         return EXIT_BAD_INPUT
-    load_sequence(args.file)  # bad input exits 2 before anything runs
+    _load(args)  # bad input, overrides included, exits 2 before anything runs
+    overrides = tuple(args.set or ())
+    try:
+        check_overrides(args.name, overrides)
+        the_funnel(Path(args.file), overrides)
+    except ValueError as error:
+        print(f"funnels experiment {args.name}: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     out = args.out or Path("experiments") / args.name
     workers = args.workers or os.cpu_count() or 1
     with Progress(disable=not sys.stderr.isatty()) as bar:
         task = bar.add_task(f"{args.name}", total=None)
         rows = run_experiment(args.name, Path(args.file), out, workers, args.seed, args.cache,
-                              progress=lambda done, total: bar.update(task, completed=done, total=total))
+                              progress=lambda done, total: bar.update(task, completed=done, total=total),
+                              overrides=overrides)
     ok = sum(r["status"] == "SUCCESS" for r in rows)
     print(json.dumps({"experiment": args.name, "succeeded": ok, "variations": len(rows),
                       "csv": str(out / f"{args.name}.csv"), "plot": str(out / f"{args.name}.png")}))
@@ -290,9 +323,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--width", type=int, default=640)
     p.add_argument("--height", type=int, default=480)
     p.set_defaults(run=cmd_scene)
-    p = with_common(sub.add_parser("experiment", help="the paper's generalisation experiments"), sets=False)
-    p.add_argument("name", help="object-size | inclination | disabled | table-sliding")
-    p.add_argument("file", help="a sequence with one funnel skill, e.g. sequences/shift.yaml")
+    p = with_common(sub.add_parser("experiment", help="the paper's generalisation experiments"))
+    p.add_argument("name", help="object-size | inclination | disabled | table-sliding | robustness")
+    p.add_argument("file", help="a sequence with one funnel skill, e.g. sequences/shift.yaml "
+                                "(robustness: any cube sequence)")
+    p.add_argument("--seeds", type=int, default=10, help="robustness: perturbed starts (±3 mm, ±5°)")
     p.add_argument("--workers", type=int, default=None, help="processes (default: the cores)")
     p.add_argument("--out", type=Path, default=None, help="output folder (default experiments/NAME)")
     p.add_argument("--baseline", type=Path, default=None,

@@ -48,6 +48,7 @@ class FunnelSkill:
     track: bool = False  # keep regulating after reaching the target (RUNNING until stopped from outside)
     patience: int | None = None  # ticks without progress before another Jacobian; default 1, tracking 5
     broyden: bool = False  # refine the Jacobian after every step with Broyden's secant update
+    target_is_change: bool = False  # `target` is a change of Δs, added to the Δs the controller starts from
 
     @property
     def ticks_without_progress(self) -> int:
@@ -112,7 +113,10 @@ class FunnelController:
                              f"for {len(self.skill.target_dims)} target dimensions")
         self._dims = np.array([sensors.index(d) for d in self.skill.target_dims])
         self._cols = [actuators.index(a) for a in self.skill.actuators]
-        self._target_n = np.asarray(self.skill.target, float) / self.deformation.normaliser.span[self._dims]
+        target = np.asarray(self.skill.target, float)
+        if self.skill.target_is_change:  # the demonstration's change, from wherever this execution starts
+            target = target + self.deformation.state(self.plant.read(), self.plant.actuation())[self._dims]
+        self._target_n = target / self.deformation.normaliser.span[self._dims]
         self._max_step = self.skill.max_step or abs(self.skill.probe_amplitude)
         self._phase = "entry"
         self._J: np.ndarray | None = None
@@ -192,7 +196,7 @@ class FunnelController:
             self.events.append(Event(self.ticks, "switch", self._jacobian_id, f"error {self.error:.4f} did not fall"))
             self._choose_jacobian(s, ds, a)  # steps at once with a stored one, or starts a probe
             return
-        self._step(a, e)
+        self._step(a, ds, e)
 
     def _done(self, e: np.ndarray) -> bool:
         if self.error < self.skill.threshold and self.skill.track:
@@ -222,7 +226,7 @@ class FunnelController:
             self.jacobians_reused += 1
             self.events.append(Event(self.ticks, "reused", found))
             self._phase = "step"
-            self._step(a, self.deformation.normaliser.difference(ds)[self._dims] - self._target_n)
+            self._step(a, ds, self.deformation.normaliser.difference(ds)[self._dims] - self._target_n)
             return
         self._probe = ProbeRun(a, self._cols, self.skill.probe_amplitude)
         detail = f"{len(self._cols)} actuators ±{abs(self.skill.probe_amplitude)}"
@@ -251,11 +255,11 @@ class FunnelController:
         self._last_step = None
         self._J = BroydenUpdate().update(self._J, a - a_before, ds - ds_before)
 
-    def _step(self, a: np.ndarray, e: np.ndarray) -> None:
+    def _step(self, a: np.ndarray, ds: np.ndarray, e: np.ndarray) -> None:
+        """a ← a − α·Jᵀe on the skill's actuators; (a, Δs) are this tick's, already read."""
         assert self._J is not None
         if self.skill.broyden:
-            ds = self.deformation.state(self.plant.read(), a)
-            self._last_step = (a.copy(), ds)
+            self._last_step = (a.copy(), ds.copy())
         J = self.deformation.normaliser.difference(self._J)[np.ix_(self._dims, self._cols)]
         da = np.clip(buss_step(J, e), -self._max_step, self._max_step)
         new = a.copy()

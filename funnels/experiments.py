@@ -4,6 +4,7 @@ A skill is first learnt in the base scene (the file as written, with a fresh mem
 then starts from a copy of that memory, probes new Jacobians when it makes no progress and stops
 after `max_jacobians`, as in the paper. Variations never write the memory back, so each result
 depends only on the variation, and the CSV is the same for any number of worker processes.
+The robustness sweep (issue 5) runs a whole sequence from seeded, perturbed cube starts instead.
 """
 
 from __future__ import annotations
@@ -12,13 +13,14 @@ import csv
 import io
 import itertools
 import json
+import random
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from multiprocessing import get_context
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from funnels.files import atomic_write_text
 from funnels.tree.executor import RunOptions, run_sequence
@@ -28,6 +30,7 @@ from funnels.tree.schema import FunnelSpec
 WIDTHS_M = (0.028, 0.032, 0.036, 0.040, 0.045, 0.050, 0.055, 0.060)
 INCLINATIONS_DEG = tuple(range(0, 360, 30))
 EXPERIMENTS = ("object-size", "inclination", "disabled")
+T = TypeVar("T")
 PLOT_DIM = "ring.strain.twist"  # the paper plots the most variable strain dimension, the twist
 
 
@@ -37,21 +40,25 @@ class Variation:
     overrides: tuple[str, ...]
 
 
-def the_funnel(file: Path) -> tuple[str, FunnelSpec]:
-    sequence = load_sequence(file)
+VARIED_FIELD = {"object-size": "scene.cube_width_m", "inclination": "scene.palm_inclination_deg",
+                "disabled": "scene.disabled_actuators"}  # what each experiment sets; `--set` must leave it
+
+
+def the_funnel(file: Path, overrides: tuple[str, ...] = ()) -> tuple[str, FunnelSpec]:
+    sequence = load_sequence(file, overrides)
     funnels = [(n, s) for n, s in sequence.skills.items() if isinstance(s, FunnelSpec)]
     if len(funnels) != 1:
         raise ValueError(f"{file}: an experiment needs a sequence with exactly one funnel skill, found {len(funnels)}")
     return funnels[0]
 
 
-def variations(name: str, file: Path) -> list[Variation]:
+def variations(name: str, file: Path, overrides: tuple[str, ...] = ()) -> list[Variation]:
     if name == "object-size":
         return [Variation(f"{w * 100:.1f} cm", (f"scene.cube_width_m={w}",)) for w in WIDTHS_M]
     if name == "inclination":
         return [Variation(f"{d}°", (f"scene.palm_inclination_deg={d}",)) for d in INCLINATIONS_DEG]
     if name == "disabled":
-        _, spec = the_funnel(file)
+        _, spec = the_funnel(file, overrides)
         out = []
         for k in (1, 2, 3):
             for combo in itertools.combinations(spec.actuators, k):
@@ -63,7 +70,7 @@ def variations(name: str, file: Path) -> list[Variation]:
 def _run(file: Path, overrides: tuple[str, ...], seed: int, cache_dir: Path | None, memory: Path,
          frozen: bool) -> dict[str, Any]:
     """One run in this process; returns its row and the plotted dimension's trace."""
-    name, _ = the_funnel(file)
+    name, _ = the_funnel(file, overrides)
     sequence = load_sequence(file, [*overrides, f"skills.{name}.memory={memory}"])
     with tempfile.TemporaryDirectory() as tmp:
         log = Path(tmp) / "run.jsonl"
@@ -85,34 +92,58 @@ def _run(file: Path, overrides: tuple[str, ...], seed: int, cache_dir: Path | No
     }
 
 
+def map_jobs(worker: Callable[[Any], T], jobs: list[Any], workers: int,
+             progress: Callable[[int, int], None] | None = None) -> list[T]:
+    """`worker` over `jobs`, in order, in this process or in `workers` spawned ones (same results)."""
+    results: list[T] = []
+    if workers <= 1:
+        outcomes: Iterable[T] = (worker(job) for job in jobs)
+        pool = None
+    else:
+        pool = ProcessPoolExecutor(workers, mp_context=get_context("spawn"))
+        outcomes = pool.map(worker, jobs)
+    try:
+        for k, result in enumerate(outcomes):
+            results.append(result)
+            if progress:
+                progress(k + 1, len(jobs))
+    finally:
+        if pool is not None:
+            pool.shutdown()
+    return results
+
+
 def _worker(job: tuple[str, tuple[str, ...], int, str | None, str]) -> dict[str, Any]:
     file, overrides, seed, cache, memory = job
     return _run(Path(file), overrides, seed, Path(cache) if cache else None, Path(memory), frozen=True)
 
 
+def check_overrides(name: str, overrides: tuple[str, ...]) -> None:
+    """A `--set` may change anything but the field the experiment varies (it would be overwritten)."""
+    for override in overrides:
+        if override.split("=", 1)[0].strip() == VARIED_FIELD.get(name):
+            raise ValueError(f"--set {override}: the {name} experiment sets {VARIED_FIELD[name]} itself")
+
+
 def run_experiment(name: str, file: Path, out: Path, workers: int, seed: int = 0, cache_dir: Path | None = None,
-                   progress: Callable[[int, int], None] | None = None) -> list[dict[str, Any]]:
-    """Learns the skill in the base scene, then runs every variation from that memory."""
+                   progress: Callable[[int, int], None] | None = None,
+                   overrides: tuple[str, ...] = ()) -> list[dict[str, Any]]:
+    """Learns the skill in the base scene, then runs every variation from that memory.
+
+    `overrides` (`--set`) change the file for the learning and for every variation alike; each
+    variation's own field is applied after them. They may not set the field the experiment varies.
+    """
+    check_overrides(name, overrides)
     out.mkdir(parents=True, exist_ok=True)
     memory = (out / "memory-learnt.npz").resolve()
     if memory.exists():
         memory.unlink()
-    learnt = _run(file, (), seed, cache_dir, memory, frozen=False)
-    jobs = [(str(file), v.overrides, seed, str(cache_dir) if cache_dir else None, str(memory))
-            for v in variations(name, file)]
-    results: list[dict[str, Any]] = []
-    if workers <= 1:
-        for k, job in enumerate(jobs):
-            results.append(_worker(job))
-            if progress:
-                progress(k + 1, len(jobs))
-    else:
-        with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
-            for k, result in enumerate(pool.map(_worker, jobs)):
-                results.append(result)
-                if progress:
-                    progress(k + 1, len(jobs))
-    rows = [{"variation": v.label, **r} for v, r in zip(variations(name, file), results, strict=True)]
+    learnt = _run(file, overrides, seed, cache_dir, memory, frozen=False)
+    varied = variations(name, file, overrides)
+    jobs = [(str(file), (*overrides, *v.overrides), seed, str(cache_dir) if cache_dir else None, str(memory))
+            for v in varied]
+    results = map_jobs(_worker, jobs, workers, progress)
+    rows = [{"variation": v.label, **r} for v, r in zip(varied, results, strict=True)]
     write_outputs(name, out, rows, learnt)
     return rows
 
@@ -183,6 +214,89 @@ def plot(name: str, path: Path, rows: list[dict[str, Any]]) -> None:
     atomic_write(path, lambda f: f.write(buffer.getvalue()))
 
 
+# ------------------------------------------------------------------------------------ robustness
+START_OFFSET_M, START_YAW_DEG = 0.003, 5.0  # issue 5: the cube's start perturbed by ±3 mm and ±5°
+ROBUSTNESS_FIELDS = ("seed", "offset_x_mm", "offset_y_mm", "yaw_deg", "run_status", "skill", "status",
+                     "jacobians_probed", "jacobians_reused", "ticks", "dx_mm", "dy_mm", "dz_mm", "turn_deg",
+                     "tilt_deg", "reason")
+
+
+def start_perturbation(seed: int) -> tuple[float, float, float]:
+    """The cube's start offset (x, y, m) and yaw (°) for one seed of the sweep: uniform, reproducible."""
+    rng = random.Random(seed)
+    return (rng.uniform(-START_OFFSET_M, START_OFFSET_M), rng.uniform(-START_OFFSET_M, START_OFFSET_M),
+            rng.uniform(-START_YAW_DEG, START_YAW_DEG))
+
+
+def _robust_job(job: tuple[str, int, str | None, str, tuple[str, ...]]) -> list[dict[str, Any]]:
+    """The whole sequence from one perturbed start, every funnel with a fresh memory of its own."""
+    file, seed, cache, folder, overrides = job
+    x, y, yaw = start_perturbation(seed)
+    base = load_sequence(Path(file), overrides)
+    memories = [f"skills.{n}.memory={Path(folder) / f'seed{seed}-{n}.npz'}" for n, spec in base.skills.items()
+                if isinstance(spec, FunnelSpec) and spec.target_from is None]
+    ox, oy, oz = base.head.scene.cube_offset_m  # perturbed around the file's own start
+    sequence = load_sequence(Path(file), [*overrides, f"scene.cube_offset_m=[{ox + x}, {oy + y}, {oz}]",
+                                          f"scene.cube_yaw_deg={base.head.scene.cube_yaw_deg + yaw}", *memories])
+    report = run_sequence(sequence, RunOptions(seed=seed, cache_dir=Path(cache) if cache else None, fresh=True,
+                                               echo=lambda line: None))
+    rows = []
+    for skill in report["skills"] or [{"name": "-", "status": report["status"], "reason": report["reason"]}]:
+        delta = skill.get("object_delta") or {}
+        t = delta.get("translation_m", [float("nan")] * 3)
+        rows.append({"seed": seed, "offset_x_mm": x * 1000, "offset_y_mm": y * 1000, "yaw_deg": yaw,
+                     "run_status": report["status"], "skill": skill["name"], "status": skill["status"],
+                     "jacobians_probed": skill.get("jacobians_probed", ""),
+                     "jacobians_reused": skill.get("jacobians_reused", ""),
+                     "ticks": skill.get("ticks", ""), "dx_mm": t[0] * 1000, "dy_mm": t[1] * 1000, "dz_mm": t[2] * 1000,
+                     "turn_deg": delta.get("yaw_deg", float("nan")), "tilt_deg": delta.get("tilt_deg", float("nan")),
+                     "reason": skill.get("reason", "")})
+    return rows
+
+
+def run_robustness(file: Path, out: Path, seeds: int, workers: int, cache_dir: Path | None = None,
+                   progress: Callable[[int, int], None] | None = None,
+                   overrides: tuple[str, ...] = (), first_seed: int = 0) -> list[dict[str, Any]]:
+    """Issue 5's sweep: the sequence (with `overrides`) from `seeds` perturbed starts, seeds
+    `first_seed` onwards (a held-out set is a later first seed); a CSV row per seed and skill, and a table."""
+    out.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory() as folder:
+        jobs = [(str(file), k, str(cache_dir) if cache_dir else None, folder, overrides)
+                for k in range(first_seed, first_seed + seeds)]
+        results = map_jobs(_robust_job, jobs, workers, progress)
+    rows = [row for result in results for row in result]
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, ROBUSTNESS_FIELDS, lineterminator="\n")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: (f"{row[k]:.2f}" if isinstance(row[k], float) else row[k]) for k in ROBUSTNESS_FIELDS})
+    atomic_write_text(out / "robustness.csv", buffer.getvalue())
+    atomic_write_text(out / "robustness.md", robustness_table(rows, seeds, overrides))
+    return rows
+
+
+def robustness_table(rows: list[dict[str, Any]], seeds: int, overrides: tuple[str, ...] = ()) -> str:
+    """Per skill: how many seeds it succeeded in, its Jacobians and ticks, how the cube moved."""
+    runs_ok = len({r["seed"] for r in rows if r["run_status"] == "SUCCESS"})
+    setting = f" with {', '.join(f'`{o}`' for o in overrides)}" if overrides else ""
+    lines = [f"**robustness**{setting}: {runs_ok}/{seeds} runs succeeded (start ±{START_OFFSET_M * 1000:g} mm, "
+             f"±{START_YAW_DEG:g}°).", "",
+             "| skill | succeeded | Jacobians probed (min–max) | ticks (min–max) | cube Δx mm (min–max) "
+             "| turn ° (min–max) |",
+             "|---|---|---|---|---|---|"]
+    for name in dict.fromkeys(r["skill"] for r in rows):
+        mine = [r for r in rows if r["skill"] == name]
+        ok = sum(r["status"] == "SUCCESS" for r in mine)
+        lines.append(f"| {name} | {ok}/{len(mine)} | {_span(mine, 'jacobians_probed')} | {_span(mine, 'ticks')} | "
+                     f"{_span(mine, 'dx_mm', '{:+.1f}')} | {_span(mine, 'turn_deg', '{:+.0f}')} |")
+    return "\n".join(lines) + "\n"
+
+
+def _span(rows: list[dict[str, Any]], key: str, fmt: str = "{:.0f}") -> str:
+    values = [float(r[key]) for r in rows if r[key] != "" and r[key] == r[key]]  # skip blanks and NaN
+    return f"{fmt.format(min(values))}–{fmt.format(max(values))}" if values else "n/a"
+
+
 # ------------------------------------------------------------------------------------ table sliding
 SLIDE_OBJECTS = ("low", "mid", "tall")
 
@@ -207,11 +321,7 @@ def run_table_sliding(file: Path, baseline: Path, out: Path, workers: int, seed:
     out.mkdir(parents=True, exist_ok=True)
     jobs = [(str(f), obj, seed, str(cache_dir) if cache_dir else None, str((out / f"memory-{k}-{obj}.npz").resolve()))
             for k, f in enumerate((file, baseline)) for obj in SLIDE_OBJECTS]
-    if workers <= 1:
-        rows = [_slide_job(job) for job in jobs]
-    else:
-        with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
-            rows = list(pool.map(_slide_job, jobs))
+    rows = map_jobs(_slide_job, jobs, workers)
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(["sequence", "object", "status", "distance_m", "target_n", "mean_n", "min_n", "max_n",

@@ -18,9 +18,9 @@ from scipy.spatial import cKDTree
 from funnels.deformation import ModelFileError, Normaliser, atomic_savez, read_npz
 
 KIND = "funnel_memory"
-EXACT_BELOW = 2000  # up to this many tuples the lookup is an exact k-d tree search
+EXACT_BELOW = 2000  # up to this many tuples the lookup computes every distance
 PROJECTED_DIMS = 8
-CANDIDATES = 16
+CANDIDATES = 4
 
 
 @dataclass
@@ -35,10 +35,12 @@ class FunnelMemory:
     J: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 0)))
     skill: list[str] = field(default_factory=list)  # which skill probed each Jacobian
     targets: dict[str, np.ndarray] = field(default_factory=dict)  # skill -> target Δs (full vector, raw)
+    demo_starts: dict[str, np.ndarray] = field(default_factory=dict)  # skill -> Δs when its demonstration began
     fingerprint: str = ""
     _tree: cKDTree | None = field(default=None, repr=False)
     _keys: np.ndarray | None = field(default=None, repr=False)
     _projection: tuple[np.ndarray, np.ndarray] | None = field(default=None, repr=False)
+    _squared_norms: np.ndarray | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         n_s, n_a = len(self.sensors), len(self.actuators)
@@ -57,40 +59,58 @@ class FunnelMemory:
         self.ds = np.vstack([self.ds, ds[None]])
         self.J = np.concatenate([self.J, J[None]])
         self.skill.append(skill)
-        self._tree = None
+        self._keys = None  # the index is built again at the next lookup
         return len(self) - 1
 
     def nearest(self, s: np.ndarray, ds: np.ndarray, exclude: set[int] | frozenset[int] = frozenset()) -> int | None:
         """Index of the stored tuple nearest to (s, Δs), skipping `exclude`; None if none is left."""
         if len(self) == len(exclude) or len(self) == 0:
             return None
-        if self._tree is None:
+        if self._keys is None:
             self._build_index()
-        assert self._tree is not None and self._keys is not None
+        assert self._keys is not None
         point = self.key(s, ds)
-        if self._projection is None:
-            k = min(len(self), len(exclude) + 1)
-            _, idx = self._tree.query(point, k=k)
-            candidates = np.atleast_1d(idx)
-        else:
-            # Large memories: candidates from a k-d tree over the keys' principal components (funnel
-            # data lies near a low-dimensional manifold: a few actuators and the object's pose), then
-            # re-ranked by their exact distance. Deterministic, and exact for the candidates found.
-            mean, basis = self._projection
-            k = min(len(self), len(exclude) + CANDIDATES)
-            _, idx = self._tree.query((point - mean) @ basis, k=k)
-            idx = np.atleast_1d(idx)
-            candidates = idx[np.argsort(np.linalg.norm(self._keys[idx] - point, axis=1), kind="stable")]
-        for i in candidates:
+        if self._tree is None:  # small memories: every distance, which is faster than a tree in 80-D
+            assert self._squared_norms is not None
+            distance = self._squared_norms - 2.0 * (self._keys @ point)  # |k - p|² less |p|²
+            if exclude:
+                distance[list(exclude)] = np.inf
+            return int(np.argmin(distance))
+        for i in self._projected_candidates(point, len(exclude)):
             if int(i) not in exclude:
                 return int(i)
         return None
 
+    def _projected_candidates(self, point: np.ndarray, n_excluded: int) -> np.ndarray:
+        """Large memories: stored tuples in order of exact distance, enough of them to hold the answer.
+
+        A k-d tree over the keys' principal components (funnel data lies near a low-dimensional
+        manifold: a few actuators and the object's pose) proposes the nearest candidates, which are
+        re-ranked by exact distance. The projection never lengthens a distance, so when the last
+        candidate's projected distance is at least the exact distance r of the best one left after
+        `exclude`, no tuple outside the candidates can be nearer, and the answer is exact. When it is
+        not, every tuple within r in the projection is ranked too. Exact either way.
+        """
+        assert self._tree is not None and self._keys is not None and self._projection is not None
+        mean, basis = self._projection
+        projected = (point - mean) @ basis
+        k = min(len(self), n_excluded + CANDIDATES)
+        bound, idx = self._tree.query(projected, k=k)
+        idx, bound = np.atleast_1d(idx), float(np.atleast_1d(bound)[-1])
+        distance = np.linalg.norm(self._keys[idx] - point, axis=1)
+        order = np.argsort(distance, kind="stable")
+        r = float(distance[order[min(n_excluded, k - 1)]])  # no farther than the nearest one `exclude` leaves
+        if k == len(self) or bound >= r:
+            return idx[order]
+        within = np.union1d(idx, self._tree.query_ball_point(projected, r)).astype(int)
+        distance = np.linalg.norm(self._keys[within] - point, axis=1)
+        return within[np.argsort(distance, kind="stable")]
+
     def _build_index(self) -> None:
         self._keys = np.hstack([self.normaliser.absolute(self.s), self.ds / self.normaliser.span])
         if len(self) < EXACT_BELOW or self._keys.shape[1] <= PROJECTED_DIMS:
-            self._projection = None
-            self._tree = cKDTree(self._keys)
+            self._projection, self._tree = None, None
+            self._squared_norms = np.einsum("ij,ij->i", self._keys, self._keys)
             return
         mean = self._keys.mean(0)
         _, _, vt = np.linalg.svd(self._keys[:: max(1, len(self) // 5000)] - mean, full_matrices=False)
@@ -108,6 +128,9 @@ class FunnelMemory:
         }
         for name, target in self.targets.items():
             arrays[f"target:{name}"] = target
+        arrays["start_names"] = np.array(list(self.demo_starts), dtype=str)
+        for name, start in self.demo_starts.items():
+            arrays[f"start:{name}"] = start
         atomic_savez(path, arrays)
 
     @classmethod
@@ -121,6 +144,8 @@ class FunnelMemory:
                          list(data["skill"].tolist()),
                          {str(n): data[f"target:{n}"] for n in data["target_names"].tolist()},
                          str(data["fingerprint"]))
+            if "start_names" in data:  # files written before target_mode: change existed lack it
+                memory.demo_starts = {str(n): data[f"start:{n}"] for n in data["start_names"].tolist()}
         except KeyError as missing:
             raise ModelFileError(f"{path}: funnel memory lacks {missing}") from None
         n, n_s, n_a = len(memory.s), len(memory.sensors), len(memory.actuators)

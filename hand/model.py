@@ -34,8 +34,6 @@ class JointInfo:
     chain: str  # "index", ..., "thumb", or "palm"
     compartment: int  # 0-based compartment of a soft chain, -1 elsewhere
     stiffness_nm_per_rad: float
-    lower_rad: float
-    upper_rad: float
 
 
 @dataclass
@@ -118,13 +116,13 @@ class _UrdfWriter:
         previous, xyz, rpy = parent, chain.mount_xyz, chain.mount_rpy
         bend_no = 0
         for comp, n_links in enumerate(chain.compartments):
-            for kind, axis, k, limit in (
-                ("lateral", (0.0, 0.0, 1.0), chain.lateral_stiffness_nm_per_rad, 0.6),
-                ("twist", (0.0, 1.0, 0.0), chain.twist_stiffness_nm_per_rad, 0.6),
+            for kind, axis, k in (
+                ("lateral", (0.0, 0.0, 1.0), chain.lateral_stiffness_nm_per_rad),
+                ("twist", (0.0, 1.0, 0.0), chain.twist_stiffness_nm_per_rad),
             ):
                 knot = f"{chain.name}.{kind}.{comp + 1}"
                 self.link(knot, chain.name, KNOT_MASS_KG, None)
-                info = JointInfo(knot, kind, chain.name, comp, k, -limit, limit)
+                info = JointInfo(knot, kind, chain.name, comp, k)
                 self.joint(info, knot, previous, knot, xyz, rpy, axis)
                 previous, xyz, rpy = knot, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
             for _ in range(n_links):
@@ -132,13 +130,13 @@ class _UrdfWriter:
                 name = f"{chain.name}.bend.{bend_no}"
                 self.link(name, chain.name, link_mass, (width, 0.96 * length, thick),
                           centre=(0.0, length / 2, 0.0), colour=colour)
-                info = JointInfo(name, "bend", chain.name, comp, chain.bend_stiffness_nm_per_rad, -0.4, 0.9)
+                info = JointInfo(name, "bend", chain.name, comp, chain.bend_stiffness_nm_per_rad)
                 self.joint(info, name, previous, name, xyz, rpy, (1.0, 0.0, 0.0))
                 previous, xyz, rpy = name, (0.0, length, 0.0), (0.0, 0.0, 0.0)
 
     def bellows_joint(self, bellows: BellowsJointSpec, kind: str, chain: str, parent: str, child: str,
                       xyz: tuple[float, float, float], rpy: tuple[float, float, float]) -> None:
-        info = JointInfo(bellows.name, kind, chain, -1, bellows.stiffness_nm_per_rad, *bellows.range_rad)
+        info = JointInfo(bellows.name, kind, chain, -1, bellows.stiffness_nm_per_rad)
         self.joint(info, bellows.name, parent, child, xyz, rpy, bellows.axis)
 
 

@@ -1,18 +1,14 @@
-"""Headless frames of a simulation with PyBullet's TinyRenderer (CPU, no display) → PNG and GIF.
+"""Headless frames of a simulation with PyBullet's TinyRenderer (CPU, no display).
 
 The camera is fixed in the palm frame, so frames of runs at any palm inclination look alike.
-Files are written atomically: a half-written picture never replaces a good one.
+`funnels/images.py` writes them to PNG and GIF.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pybullet as pb
-from PIL import Image
 
-from funnels.files import atomic_write
 from hand.simulation import HandSimulation
 
 DEFAULT_EYE_PALM = np.array([0.16, -0.20, 0.20])
@@ -41,16 +37,3 @@ def render_world(sim: HandSimulation, eye: np.ndarray, target: np.ndarray, width
     _, _, rgba, _, _ = sim.client.getCameraImage(width, height, view, projection, renderer=pb.ER_TINY_RENDERER,
                                                  lightDirection=[0.3, -0.4, 1.0], shadow=0)
     return np.asarray(rgba, np.uint8).reshape(height, width, 4)[:, :, :3]
-
-
-def save_png(image: np.ndarray, path: str | Path) -> None:
-    atomic_write(path, lambda f: Image.fromarray(image).save(f, format="PNG"))
-
-
-def save_gif(frames: list[np.ndarray], path: str | Path, fps: float = 10.0) -> None:
-    """An animated GIF; a shared adaptive palette keeps it small."""
-    if not frames:
-        raise ValueError("no frames to write")
-    images = [Image.fromarray(f).quantize(colors=64, method=Image.Quantize.MEDIANCUT) for f in frames]
-    atomic_write(path, lambda f: images[0].save(f, format="GIF", save_all=True, append_images=images[1:],
-                                                duration=round(1000 / fps), loop=0, optimize=True))

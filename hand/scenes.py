@@ -8,7 +8,7 @@ held in place (gravity off) while the hand inflates to the initial actuation, th
 from __future__ import annotations
 
 from collections.abc import Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +24,7 @@ CUBE = "cube"
 LOST_DISTANCE_M = 0.06
 PLASTIC_DENSITY_KG_M3 = 660.0  # a 4.5 cm cube then weighs 60 g, as in the paper
 
-INITIAL_GRASP: dict[str, float] = {
+INITIAL_GRASP: dict[str, float] = {  # "palm": the cube on the palm, wrapped by middle and ring
     "middle.proximal": 0.60,
     "middle.distal": 0.60,
     "ring.proximal": 0.60,
@@ -32,6 +32,16 @@ INITIAL_GRASP: dict[str, float] = {
     "thumb.tip": 0.65,
     "thumb.scaffold.1": 0.20,
 }
+PINCH_GRASP: dict[str, float] = {  # "pinch": the cube held off the palm between thumb and fingertip pads
+    "middle.proximal": 0.90,
+    "middle.distal": 0.15,
+    "ring.proximal": 0.90,
+    "ring.distal": 0.15,
+    "thumb.tip": 0.30,
+    "thumb.scaffold.1": 0.30,
+}
+GRASPS = {"palm": INITIAL_GRASP, "pinch": PINCH_GRASP}
+PINCH_PAD_Y_M, PINCH_Z_M = 0.063, 0.05  # where the curled fingers' distal pads face the thumb
 
 
 @dataclass(frozen=True)
@@ -44,11 +54,18 @@ class CubeSceneConfig:
     cube_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)  # perturbation of the start, palm frame
     cube_yaw_deg: float = 0.0
     sensor_noise_std: float = 0.0
-    initial_actuation: dict[str, float] = field(default_factory=lambda: dict(INITIAL_GRASP))
+    grasp: str = "palm"
+    initial_actuation: dict[str, float] | None = None  # None: the grasp's own
 
     def __post_init__(self) -> None:
         if not 0.02 <= self.cube_width_m <= 0.07:
             raise ValueError(f"cube_width_m={self.cube_width_m} is outside 0.02..0.07 m")
+        if self.grasp not in GRASPS:
+            raise ValueError(f"grasp must be one of {', '.join(GRASPS)}, not {self.grasp!r}")
+
+    @property
+    def actuation(self) -> dict[str, float]:
+        return dict(GRASPS[self.grasp] if self.initial_actuation is None else self.initial_actuation)
 
 
 def initial_actuation_vector(spec: HandSpec, values: dict[str, float]) -> np.ndarray:
@@ -58,12 +75,14 @@ def initial_actuation_vector(spec: HandSpec, values: dict[str, float]) -> np.nda
     return a
 
 
-def cube_start_position(width_m: float) -> np.ndarray:
-    """Cube centre in the palm frame, resting on the palm.
+def cube_start_position(width_m: float, grasp: str = "palm") -> np.ndarray:
+    """Cube centre in the palm frame: resting on the palm, or (pinch) between thumb and fingertip pads.
 
     Its far face 1 mm short of the finger roots; a cube too wide for the gap between thumb pad
     and finger roots rests with its near face 1 mm from the thumb pad, over the finger roots.
     """
+    if grasp == "pinch":
+        return np.array([-0.002, PINCH_PAD_Y_M - 0.001 - width_m / 2, PINCH_Z_M])
     thumb_pad_y, finger_root_y = -0.004, 0.049
     y = finger_root_y - 0.001 - width_m / 2
     y = max(y, thumb_pad_y + 0.001 + width_m / 2)
@@ -88,7 +107,7 @@ class CubeScene(HandSimulation):
         cfg = self.config
         width = cfg.cube_width_m
         mass = PLASTIC_DENSITY_KG_M3 * width**3
-        position = cube_start_position(width) + np.asarray(cfg.cube_offset_m)
+        position = cube_start_position(width, cfg.grasp) + np.asarray(cfg.cube_offset_m)
         rotation = Rotation.from_euler("z", cfg.cube_yaw_deg, degrees=True)
         self.start_pose = None
         self.add_box(CUBE, (width, width, width), mass, position, rotation)
@@ -97,13 +116,23 @@ class CubeScene(HandSimulation):
     def form_grasp(self, close_s: float = 1.5, settle_s: float = 1.0) -> None:
         """Close the hand on the cube with gravity into the palm, then turn the palm as configured.
 
-        Like an operator who sets the cube on the palm-up hand: the thumb pushes it along the
-        palm until the fingers stop it, whatever its width. Only then does gravity take its true
-        direction for the configured palm inclination.
+        Palm grasp: like an operator who sets the cube on the palm-up hand; the thumb pushes it
+        along the palm until the fingers stop it, whatever its width. Pinch grasp: the operator
+        holds the cube between thumb and fingertips while they close on it. Only then does gravity
+        take its true direction for the configured palm inclination.
         """
-        self.set_gravity_palm(np.array([0.0, 0.0, -9.81]))
-        self.command(initial_actuation_vector(self.spec, self.config.initial_actuation))
-        self.advance(close_s)
+        self.command(initial_actuation_vector(self.spec, self.config.actuation))
+        if self.config.grasp == "pinch":
+            body = self.objects[CUBE]
+            position, orientation = self.client.getBasePositionAndOrientation(body)
+            self.client.setGravity(0.0, 0.0, 0.0)
+            for _ in range(round(close_s / self.dt_s)):
+                self.step()
+                self.client.resetBasePositionAndOrientation(body, position, orientation)
+                self.client.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0])
+        else:
+            self.set_gravity_palm(np.array([0.0, 0.0, -9.81]))
+            self.advance(close_s)
         self.client.setGravity(0.0, 0.0, -9.81)
         self.advance(settle_s)
         self.time_s = 0.0

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import sys
 import tempfile
 from dataclasses import dataclass
 
@@ -34,6 +35,23 @@ class Pose:
 
     position_m: np.ndarray
     rotation: Rotation
+
+
+def direct_client() -> BulletClient:
+    """A PyBullet client in DIRECT mode, without the `argv[0]=` Bullet prints to stdout on connecting.
+
+    The CLI's stdout carries its JSON results; the C library writes past Python, so file
+    descriptor 1 itself is pointed at /dev/null while the client connects.
+    """
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "wb") as devnull:
+            os.dup2(devnull.fileno(), 1)
+            return BulletClient(connection_mode=pb.DIRECT)
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
 
 
 def palm_orientation(inclination_deg: float) -> Rotation:
@@ -67,7 +85,7 @@ class HandSimulation:
                                     layout.max_air_mass(spec.pneumatics.max_gauge_pressure_pa, stiffness),
                                     spec.pneumatics.full_fill_time_s)
         self._disabled: set[str] = set()
-        self.client = BulletClient(connection_mode=pb.DIRECT)
+        self.client = direct_client()
         self._urdf_path = self._write_urdf()
         self.objects: dict[str, int] = {}
         self.time_s = 0.0
@@ -257,9 +275,6 @@ class HandSimulation:
     def wrist_wrench(self) -> np.ndarray:
         """Force (N) and torque (N·m) in the wrist's fixed joint, in the palm frame."""
         return np.array(self.client.getJointState(self.hand, self._ft_joint)[2])
-
-    def air_mass_kg(self) -> np.ndarray:
-        return self.valves.air_mass_kg.copy()
 
     def pressures_pa(self) -> np.ndarray:
         theta, _ = self.joint_state()

@@ -36,6 +36,11 @@ class SoftChainSpec:
 
     `compartments` gives the number of bend joints of each air chamber, from the base out; the
     finger has one passive lateral and one passive twist axis at the base of each compartment.
+    Each passive knot stands for a whole compartment, whose strain-limiting layer resists in-plane
+    bending and twist: laterally it is stiffer than the compartment's four bend joints in series
+    (0.30 against 0.35/4 N·m/rad). With 0.10 lateral and 0.06 twist the fingers sagged under a
+    60 g cube held sideways and the pinch slipped 4–7 mm in 4 s; now it holds within 1 mm at every
+    palm inclination (docs/experiments.md).
     """
 
     name: str
@@ -47,8 +52,8 @@ class SoftChainSpec:
     thickness_m: float = 0.014
     density_kg_m3: float = 1100.0  # silicone (Dragon Skin / Elastosil)
     bend_stiffness_nm_per_rad: float = 0.35
-    twist_stiffness_nm_per_rad: float = 0.06
-    lateral_stiffness_nm_per_rad: float = 0.10
+    twist_stiffness_nm_per_rad: float = 0.12
+    lateral_stiffness_nm_per_rad: float = 0.30
     chamber_area_m2: float = 1.2e-4  # effective pressurised area of one chamber's cross-section
     chamber_arm_m: float = 0.006  # lever from the neutral (strain-limiting) layer to the area's centre
     chamber_rest_volume_per_link_m3: float = 1.2e-6
@@ -65,7 +70,6 @@ class BellowsJointSpec:
     area_m2: float = 2.4e-4  # with arm and stiffness: about 1 rad at the largest air mass
     arm_m: float = 0.010
     rest_volume_m3: float = 8.0e-6
-    range_rad: tuple[float, float] = (-0.3, 1.8)
 
 
 @dataclass(frozen=True)
@@ -81,9 +85,9 @@ class ThumbSpec:
     mount_xyz: tuple[float, float, float] = (-0.004, -0.012, 0.0)
     mount_rpy: tuple[float, float, float] = (1.5707963, 0.0, 3.1415927)
     scaffold: tuple[BellowsJointSpec, ...] = (
-        BellowsJointSpec("thumb.scaffold.1", axis=(1.0, 0.0, 0.0), range_rad=(-0.3, 1.3)),  # flex
-        BellowsJointSpec("thumb.scaffold.2", axis=(0.0, 0.0, 1.0), range_rad=(-0.3, 1.3)),  # swing
-        BellowsJointSpec("thumb.scaffold.3", axis=(0.0, 1.0, 0.0), range_rad=(-0.3, 1.3)),  # roll
+        BellowsJointSpec("thumb.scaffold.1", axis=(1.0, 0.0, 0.0)),  # flex
+        BellowsJointSpec("thumb.scaffold.2", axis=(0.0, 0.0, 1.0)),  # swing
+        BellowsJointSpec("thumb.scaffold.3", axis=(0.0, 1.0, 0.0)),  # roll
     )
     metacarpal_length_m: float = 0.012
     metacarpal_width_m: float = 0.020
@@ -157,7 +161,7 @@ class HandSpec:
     )
     thumb: ThumbSpec = field(default_factory=ThumbSpec)
     palm_bellows: BellowsJointSpec = BellowsJointSpec(
-        "palm", axis=(0.0, -1.0, 0.0), stiffness_nm_per_rad=1.0, area_m2=2.0e-4, range_rad=(-0.2, 0.8)
+        "palm", axis=(0.0, -1.0, 0.0), stiffness_nm_per_rad=1.0, area_m2=2.0e-4
     )
     palm_hinge_x_m: float = 0.020  # the little-finger side of the palm folds about this line
     abduction: tuple[AbductionSpec, ...] = (
@@ -187,12 +191,6 @@ class HandSpec:
             names += [f"{chain.name}.strain.{kind}" for kind in STRAIN_KINDS]
         names += [f"thumb.bend.{i}" for i in range(1, len(self.thumb.scaffold) + 1)]
         return tuple(names)
-
-    def chain(self, name: str) -> SoftChainSpec:
-        for chain in (*self.fingers, self.thumb.tip):
-            if chain.name == name:
-                return chain
-        raise KeyError(name)
 
     def fingerprint(self) -> str:
         """A short hash of every number above: a calibration made for another hand is refused."""

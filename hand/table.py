@@ -4,8 +4,8 @@ The hand hangs palm down from the Panda's flange through the wrist force/torque 
 joint `wrist.ft` of the hand's URDF) and a fixed constraint. The arm's motion is three more
 actuators of the same Plant, `arm.x`, `arm.y`, `arm.z`: Cartesian offsets of the hand from its
 start, normalised 0..1 over ±`ARM_RANGE_M`, tracked by the Panda's own joint position controller
-through inverse kinematics (solved on a separate, plain Panda in its own DIRECT client, which is
-6× cheaper than IK on the arm carrying the hand). The arm's joint torques are limited, and the
+through inverse kinematics (solved on a separate, plain Panda in its own DIRECT client: the shared
+notes measured 120 µs there against 760 µs on the arm carrying the hand). The arm's joint torques are limited, and the
 contact force comes through the fingers' bending: the hand is what is compliant, as on the real robot.
 """
 
@@ -16,11 +16,10 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as pb
 import pybullet_data
-from pybullet_utils.bullet_client import BulletClient
 from scipy.spatial.transform import Rotation
 
 from funnels.plant import PlantFault
-from hand.simulation import OBJECT_GROUP, WORLD_GROUP, HandSimulation
+from hand.simulation import OBJECT_GROUP, WORLD_GROUP, HandSimulation, direct_client
 from hand.spec import DEFAULT_HAND, HandSpec
 
 ARM_ACTUATORS = ("arm.x", "arm.y", "arm.z")
@@ -33,7 +32,7 @@ OBJECT_SURFACE_FRICTION = 0.9  # card and foam boxes; against the silicone finge
 CONTROL_PERIOD_S = 0.2  # arm targets are interpolated over one period of the 5 Hz controller
 FLANGE_TO_PALM_M = 0.075  # the palm's outer face sits this far below the Panda hand link
 START_X = -0.12
-OBJECT_Y = 0.0  # the object lies under the ring finger's distal half
+OBJECT_Y = 0.0  # the hand starts above this line; the object is then placed under the ring fingertip
 PANDA_HAND_LINK = 8  # `panda_hand` in pybullet_data's panda.urdf
 TABLE_SLOPE_DEG = -6.0  # the table falls away along +x
 
@@ -48,7 +47,7 @@ class SlideObject:
     friction_on_table: float
 
 
-OBJECTS = {  # light boxes (card and foam), as in the paper's video; different masses and frictions
+OBJECTS = {  # light boxes (card and foam) of three heights, masses and frictions
     "low": SlideObject("low", (0.08, 0.06, 0.03), 0.06, 0.20),
     "mid": SlideObject("mid", (0.07, 0.06, 0.05), 0.08, 0.22),
     "tall": SlideObject("tall", (0.06, 0.06, 0.08), 0.07, 0.25),
@@ -69,7 +68,7 @@ class TableScene(HandSimulation):
             raise ValueError(f"unknown object {obj!r}: one of {', '.join(OBJECTS)}")
         self.obj = OBJECTS[obj]
         self.clearance_m = clearance_m
-        self._ik = BulletClient(connection_mode=pb.DIRECT)
+        self._ik = direct_client()
         self._ik.setAdditionalSearchPath(pybullet_data.getDataPath())
         self._ik_panda = self._ik.loadURDF("franka_panda/panda.urdf", list(PANDA_BASE), useFixedBase=True)
         super().__init__(spec, 0.0, gravity=True, seed=seed)

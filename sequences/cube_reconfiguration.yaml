@@ -1,47 +1,64 @@
-# The paper's cube reconfiguration (Sec. V-F, Fig. 6): clamp → spin → shift → gait.
-# Each feedback skill's target is the last deformation of a demonstration (the operator moves the
-# cube with the actuation held); `funnels run` records any missing demonstration before it starts.
+# The paper's cube reconfiguration (Sec. V-F, Fig. 6): clamp → spin → shift → gait, in the pinch grasp
+# (the cube held off the palm between the thumb and the middle/ring fingertip pads).
+# Each feedback skill's target comes from a demonstration (the operator moves the cube with the
+# actuation held); `funnels run` records any missing demonstration before it starts.
+#
+# Status (docs/experiments.md): spin is not reproduced — it runs out of Jacobians and the sequence
+# stops there. Without it, `--set "tree={sequence: [clamp, shift, shift, gait]}"` succeeds: the two
+# shifts move the cube about 1 cm towards the little finger and the gait leaves it held by the
+# thumb, middle and little fingers, off the ring finger (tested in tests/test_control_on_hand.py).
 sequence: cube_reconfiguration
 scene:
   task: cube
   cube_width_m: 0.045
-  palm_inclination_deg: 0
-  disabled_actuators: []
+  grasp: pinch
 control:
   rate_hz: 5
   max_jacobians: 5
-  max_ticks: 600
+  max_ticks: 800
 skills:
   clamp:
     # squeeze the cube between thumb and middle and ring fingers: the operator presses it into them
     type: funnel
-    demo: {push_n: 1.5, axis: y, over_s: 1.5}
+    demo: {push_n: 1.0, axis: y, over_s: 1.5}
     target_dims: [middle.strain.proximal, middle.strain.distal, ring.strain.proximal, ring.strain.distal]
     actuators: [thumb.tip, thumb.scaffold.1]
-    threshold: 0.01
+    threshold: 0.02
+    target_mode: change
     entry: {contact: [thumb, ring]}
     memory: memories/cube.clamp.npz
   spin:
-    # counter-clockwise about the palm normal: the thumb rolls and swings, the fingers twist with it
+    # counter-clockwise about the palm normal. Actuators: the thumb and the middle finger's distal
+    # chamber, which carry the open-loop spin found in docs/experiments.md; target dimensions: the
+    # two channels on which the demonstration and that spin change Δs the same way.
     type: funnel
     demo: {rotate_deg: 90, axis: z, over_s: 3.0}
-    target_dims: [ring.strain.twist, ring.strain.lateral, middle.strain.twist, thumb.strain.twist]
-    actuators: [thumb.scaffold.2, thumb.scaffold.3, thumb.tip, index.proximal, index.distal]
-    threshold: 0.03
-    entry: {contact: [thumb, ring]}
+    target_dims: [middle.strain.twist, thumb.strain.lateral]
+    actuators: [thumb.scaffold.2, thumb.scaffold.3, thumb.tip, middle.distal]
+    threshold: 0.04
+    probe_amplitude: 0.05
+    target_mode: change
+    entry: {contact: [thumb, middle]}
     memory: memories/cube.spin.npz
   shift:
-    # towards the little finger: the ring finger's four strains as target; thumb and little finger move
+    # towards the little finger; the same funnel as sequences/shift.yaml, run twice (about 5 mm each)
     type: funnel
     demo: {translate_m: 0.01, axis: x, over_s: 2.0}
-    target_dims: [ring.strain.*]
-    actuators: [thumb.tip, thumb.scaffold.1, thumb.scaffold.2, thumb.scaffold.3, little.proximal, little.distal]
-    threshold: 0.008
+    target_dims: [ring.strain.twist, ring.strain.proximal, ring.strain.distal]
+    actuators: [thumb.scaffold.2, thumb.scaffold.3, little.proximal, little.distal]
+    threshold: 0.04
+    probe_amplitude: 0.02
+    max_step: 0.04
+    patience: 2
+    broyden: true
+    target_mode: change
     entry: {contact: [thumb, ring]}
     memory: memories/cube.shift.npz
   gait:
-    # open loop: deflate both ring-finger compartments, the cube passes to the little finger
+    # open loop: the little finger curls onto the cube, then both ring-finger compartments deflate
     type: open_loop
-    steps: [{set: {ring.proximal: 0.0, ring.distal: 0.0}, over_s: 1.0, hold_s: 0.6}]
+    steps:
+      - {set: {little.proximal: 0.9, little.distal: 0.15}, over_s: 1.0, hold_s: 0.5}
+      - {set: {ring.proximal: 0.0, ring.distal: 0.0}, over_s: 1.0, hold_s: 0.6}
 tree:
-  sequence: [clamp, spin, shift, gait]
+  sequence: [clamp, spin, shift, shift, gait]

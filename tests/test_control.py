@@ -196,6 +196,18 @@ def test_stored_jacobian_is_reused_by_the_next_run():
     assert second.status is Status.SUCCESS and second.ticks < first.ticks
 
 
+def test_change_target_is_reached_from_wherever_the_skill_starts():
+    """target_mode: change — the same demonstrated change of Δs, added to each execution's start."""
+    J = np.array([[1.0, 0.3], [0.2, 0.9]])
+    change = np.array([0.15, -0.1])
+    skill = FunnelSkill("shift", ("s0", "s1"), ("a0", "a1"), change, threshold=1e-3, target_is_change=True)
+    for start in (np.array([0.2, 0.5]), np.array([0.6, 0.3])):
+        plant = linear_plant(J, start=start)
+        controller, _ = run(plant, skill)
+        assert controller.status is Status.SUCCESS
+        np.testing.assert_allclose(plant.read(), J @ start + change, atol=2e-3)
+
+
 def test_broyden_update_explains_the_last_step():
     J = np.zeros((2, 2))
     da, dds = np.array([0.1, 0.0]), np.array([0.3, -0.1])
@@ -209,6 +221,7 @@ def test_memory_round_trip_returns_the_same_neighbours_and_refuses_a_truncated_f
     for _ in range(50):
         memory.add(rng.normal(size=6), rng.normal(size=6), rng.normal(size=(6, 2)), "shift")
     memory.targets["shift"] = rng.normal(size=6)
+    memory.demo_starts["shift"] = rng.normal(size=6)
     path = tmp_path / "shift.npz"
     memory.save(path)
     loaded = FunnelMemory.load(path, sensors, actuators)
@@ -220,6 +233,7 @@ def test_memory_round_trip_returns_the_same_neighbours_and_refuses_a_truncated_f
         brute = np.argsort(np.linalg.norm(keys - np.hstack([s / 2, ds / 2]), axis=1))
         assert memory.nearest(s, ds) == brute[0]
     np.testing.assert_array_equal(loaded.targets["shift"], memory.targets["shift"])
+    np.testing.assert_array_equal(loaded.demo_starts["shift"], memory.demo_starts["shift"])
     data = path.read_bytes()
     path.write_bytes(data[: len(data) // 2])
     with pytest.raises(ModelFileError, match="not a readable"):
@@ -229,23 +243,38 @@ def test_memory_round_trip_returns_the_same_neighbours_and_refuses_a_truncated_f
         FunnelMemory.load(path, sensors[:5], actuators)
 
 
-def test_large_memory_lookup_agrees_with_brute_force_on_funnel_like_data():
-    """Above EXACT_BELOW tuples the lookup searches principal components, then re-ranks exactly."""
-    rng = np.random.default_rng(5)
-    n_s = 20
-    mixing = rng.normal(size=(6, 2 * n_s))
-    rows = np.tanh(rng.uniform(0, 1, size=(4000, 6)) @ mixing) + rng.normal(0, 0.01, size=(4000, 2 * n_s))
-    memory = FunnelMemory(tuple(f"s{i}" for i in range(n_s)), ("a0",), Normaliser(np.full(n_s, -1.0), np.ones(n_s)))
-    memory.s, memory.ds, memory.J = rows[:, :n_s], rows[:, n_s:], np.zeros((4000, n_s, 1))
-    memory.skill = ["x"] * 4000
-    queries = np.tanh(rng.uniform(0, 1, size=(50, 6)) @ mixing)
+def _brute_force_nearest(memory: FunnelMemory, s: np.ndarray, ds: np.ndarray, exclude: set[int]) -> int:
     keys = np.hstack([memory.normaliser.absolute(memory.s), memory.ds / memory.normaliser.span])
-    agree = 0
-    for q in queries:
-        exact = int(np.argmin(np.linalg.norm(keys - memory.key(q[:n_s], q[n_s:]), axis=1)))
-        agree += memory.nearest(q[:n_s], q[n_s:]) == exact
+    distance = np.linalg.norm(keys - memory.key(s, ds), axis=1)
+    distance[list(exclude)] = np.inf
+    return int(np.argmin(distance))
+
+
+@pytest.mark.parametrize("latent", [6, None], ids=["funnel-like", "no-structure"])
+def test_large_memory_lookup_is_exact_whatever_the_data(latent):
+    """Above EXACT_BELOW tuples the lookup searches principal components, yet returns the exact neighbour.
+
+    On funnel-like keys (6 latent causes plus noise) the candidates usually certify themselves; on
+    keys with no low-dimensional structure the projection says little and the fallback must rank
+    everything within reach. Both must agree with brute force, with and without excluded tuples.
+    """
+    rng = np.random.default_rng(5)
+    n, n_s = 4000, 20
+    if latent is None:
+        rows = rng.uniform(-1, 1, size=(n, 2 * n_s))
+        queries = rng.uniform(-1, 1, size=(30, 2 * n_s))
+    else:
+        mixing = rng.normal(size=(latent, 2 * n_s))
+        rows = np.tanh(rng.uniform(0, 1, size=(n, latent)) @ mixing) + rng.normal(0, 0.01, size=(n, 2 * n_s))
+        queries = np.tanh(rng.uniform(0, 1, size=(30, latent)) @ mixing)
+    memory = FunnelMemory(tuple(f"s{i}" for i in range(n_s)), ("a0",), Normaliser(np.full(n_s, -1.0), np.ones(n_s)))
+    memory.s, memory.ds, memory.J = rows[:, :n_s], rows[:, n_s:], np.zeros((n, n_s, 1))
+    memory.skill = ["x"] * n
+    for k, q in enumerate(queries):
+        s, ds = q[:n_s], q[n_s:]
+        exclude = set() if k % 2 else {_brute_force_nearest(memory, s, ds, set())}  # the nearest one ruled out
+        assert memory.nearest(s, ds, exclude) == _brute_force_nearest(memory, s, ds, exclude)
     assert memory._projection is not None  # the projected path was taken
-    assert agree >= 48
 
 
 def test_single_input_fast_path_equals_batch_prediction():

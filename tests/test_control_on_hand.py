@@ -4,6 +4,9 @@ Judged by the cube: the shift skill worked when the cube moved towards the littl
 by its pose, not when the controller's own error went to zero.
 """
 
+import json
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -11,11 +14,14 @@ from funnels.controller import Deformation, FunnelController, FunnelSkill, Statu
 from funnels.deformation import Normaliser
 from funnels.demo import target_from_demonstration
 from funnels.memory import FunnelMemory
+from funnels.tree.executor import RunOptions, run_sequence
+from funnels.tree.loader import load_sequence
 from hand.demonstrator import Demonstration, demonstrate
 from hand.scenes import CUBE, CubeScene, calibrate_hand, free_groups, free_motion_samples
 from hand.sensors import nominal_ranges
 from hand.spec import DEFAULT_HAND
 
+ROOT = Path(__file__).resolve().parents[1]
 SHIFT_ACTUATORS = ("thumb.tip", "thumb.scaffold.1", "thumb.scaffold.2", "thumb.scaffold.3",
                    "little.proximal", "little.distal")
 RING = tuple(f"ring.strain.{k}" for k in ("proximal", "distal", "twist", "lateral"))
@@ -41,10 +47,75 @@ def test_free_model_fits_held_out_free_motion_of_every_finger(free):
         assert r2 >= 0.99, (group.actuators, r2)
 
 
+def test_demonstrated_shift_is_reproduced_in_the_pinch_grasp_and_the_cube_moves_towards_the_little_finger(
+        calibration_cache, tmp_path):
+    """sequences/shift.yaml from its default start: demonstration, probing, stepping — and the cube."""
+    sequence = load_sequence(ROOT / "sequences" / "shift.yaml", [f"skills.shift.memory={tmp_path}/m.npz"])
+    report = run_sequence(sequence, RunOptions(cache_dir=calibration_cache, echo=lambda line: None))
+    shift = report["skills"][0]
+    assert shift["status"] == "SUCCESS", shift["reason"]
+    assert shift["jacobians_probed"] + shift["jacobians_reused"] <= 5
+    moved = shift["object_delta"]["translation_m"]
+    # measured by the cube's pose, not the controller's error: towards the little finger by at least a
+    # third of the demonstrated centimetre (the thumb's push tilts the cube as well, which twists the
+    # ring finger too, so the same Δs change comes with less translation than the operator's)
+    assert moved[0] >= 0.003, moved
+    assert moved[2] > -0.01  # never dropped
+
+
+def test_change_target_moves_the_cube_where_an_absolute_target_is_already_met(calibration_cache, tmp_path):
+    """Palm turned 90° (gravity towards the little finger), the shift learnt palm up.
+
+    The absolute target (the paper's) is met by the sagging grasp before the cube moves; the
+    demonstrated change of Δs, added to the start, makes the funnel move the cube as demonstrated.
+    """
+    memory = tmp_path / "m.npz"
+    path = ROOT / "sequences" / "shift.yaml"
+    run_sequence(load_sequence(path, [f"skills.shift.memory={memory}"]),
+                 RunOptions(cache_dir=calibration_cache, echo=lambda line: None))
+    moved = {}
+    for mode in ("absolute", "change"):
+        sequence = load_sequence(path, [f"skills.shift.memory={memory}", "scene.palm_inclination_deg=90",
+                                        f"skills.shift.target_mode={mode}"])
+        report = run_sequence(sequence, RunOptions(cache_dir=calibration_cache, frozen=True, echo=lambda line: None))
+        shift = report["skills"][0]
+        assert shift["status"] == "SUCCESS", (mode, shift["reason"])
+        moved[mode] = shift.get("object_delta", {"translation_m": [0.0] * 3})["translation_m"][0]
+    assert abs(moved["absolute"]) < 0.001, moved  # met at the start: the cube never moved
+    assert moved["change"] >= 0.003, moved
+
+
+def test_reconfiguration_without_spin_shifts_the_cube_and_gaits_it_to_the_little_finger(calibration_cache, tmp_path):
+    """clamp → shift → shift → gait of sequences/cube_reconfiguration.yaml (spin is not reproduced yet)."""
+    from funnels.tree.rig import build_rig
+
+    memories = [f"skills.{n}.memory={tmp_path}/{n}.npz" for n in ("clamp", "spin", "shift")]
+    sequence = load_sequence(ROOT / "sequences" / "cube_reconfiguration.yaml",
+                             [*memories, "tree={sequence: [clamp, shift, shift, gait]}"])
+    rig = build_rig(sequence.head.scene, 0, calibration_cache, show_progress=False)
+    try:
+        start_height = rig.object_pose()[0][2]
+        report = run_sequence(sequence, RunOptions(cache_dir=calibration_cache, echo=lambda line: None), rig=rig)
+        assert report["status"] == "SUCCESS", report["reason"]
+        assert [s["status"] for s in report["skills"]] == ["SUCCESS"] * 4
+        shifts = [s for s in report["skills"] if s["name"] == "shift"]
+        assert sum(s["object_delta"]["translation_m"][0] for s in shifts) >= 0.008  # the cube, not the error
+        assert shifts[1]["jacobians_probed"] == 0  # the second shift reuses the first one's Jacobian
+        touching = set(rig.true_contacts())
+        assert "little" in touching and "ring" not in touching, touching
+        gait = report["skills"][-1]
+        assert set(gait["contacts_after_n"]) == touching  # the report says so too
+        assert {"thumb", "ring"} <= set(report["skills"][0]["contacts_after_n"])  # the clamp squeezed through them
+        assert rig.object_pose()[0][2] > start_height - 0.01  # never dropped
+    finally:
+        rig.close()
+
+
 @pytest.mark.xfail(strict=True, reason=(
-    "known defect (issue 3, acceptance 5): the simulated hand does not reproduce the demonstrated shift. The "
-    "controller reaches Δs states near the target with the cube moved the wrong way or rotated; see the issue note"))
-def test_demonstrated_shift_is_reproduced_and_the_cube_moves_towards_the_little_finger(free):
+    "known defect: in the palm grasp (the cube on the palm, wrapped by middle and ring) the thumb's swing turns "
+    "or tips the cube instead of translating it, and the controller reaches Δs near the target with the cube "
+    "moved the wrong way; see docs/experiments.md"))
+def test_demonstrated_shift_in_the_palm_grasp(free):
     scene = CubeScene()
     held = scene.actuation()
     readings = demonstrate(scene, CUBE, Demonstration(translate_m=0.01, axis="x"))
@@ -64,3 +135,19 @@ def test_demonstrated_shift_is_reproduced_and_the_cube_moves_towards_the_little_
     moved = scene.cube_pose().position_m - scene.start_pose.position_m
     assert moved[0] >= 0.005, moved
     assert moved[2] > -0.01  # never dropped
+
+
+def test_a_demonstration_that_drops_the_cube_ends_the_run_as_a_failure_with_its_reason(calibration_cache, tmp_path):
+    """Not a traceback: exit 1, a report and a log that say which demonstration lost the cube."""
+    from funnels.cli import main
+
+    report, log = tmp_path / "r.json", tmp_path / "l.jsonl"
+    grasp = ("scene.initial_actuation={middle.proximal: 0.9, middle.distal: 0.15, ring.proximal: 0.9, "
+             "ring.distal: 0.15, thumb.tip: 0.3, thumb.scaffold.1: 0.3, thumb.scaffold.2: 0.3}")  # the thumb swung out
+    code = main(["run", str(ROOT / "sequences" / "cube_reconfiguration.yaml"), "--no-live", "--fresh", "--frozen",
+                 "--report", str(report), "--log", str(log), "--cache", str(calibration_cache), "--set", grasp])
+    assert code == 1
+    written = json.loads(report.read_text())
+    assert written["status"] == "FAILURE" and written["ticks"] == 0
+    assert written["reason"].startswith("plant fault: during the demonstration of clamp: object lost")
+    assert main(["inspect", str(log)]) == 0

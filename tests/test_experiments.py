@@ -2,9 +2,12 @@
 
 from pathlib import Path
 
-from funnels.experiments import run_experiment, variations
+import pytest
+
+from funnels.experiments import run_experiment, run_robustness, start_perturbation, variations
 
 DATA = Path(__file__).resolve().parent / "data"
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_disabled_variations_cover_singles_pairs_and_triples():
@@ -23,3 +26,48 @@ def test_results_are_the_same_for_one_and_two_workers(tmp_path):
     assert by_label["p"]["status"] == "FAILURE" and by_label["p + q + r"]["status"] == "FAILURE"
     assert by_label["p"]["jacobians"] == 5 and by_label["p"]["jacobians_probed"] >= 1  # it probed anew
     assert (tmp_path / "one" / "disabled.png").stat().st_size > 10_000
+
+
+def test_overrides_change_the_learning_and_every_variation_but_not_the_varied_field(tmp_path):
+    # with only p and q, the disabled experiment varies those two; the learnt memory is for them too
+    rows = run_experiment("disabled", DATA / "linear_reach.yaml", tmp_path / "pq", workers=1,
+                          overrides=("skills.reach.actuators=[p, q]",))
+    assert [r["variation"] for r in rows] == ["p", "q", "p + q"]
+    assert all(r["status"] == "FAILURE" for r in rows)  # without r, one of p and q cannot reach both strains
+    # a target p alone reaches (q disabled is 0, r stays at 0.1: a = p + 0.03, b = 0.3 p + 0.02, p = 0.3)
+    rows = run_experiment("disabled", DATA / "linear_reach.yaml", tmp_path / "near", workers=1,
+                          overrides=("skills.reach.target={ring.strain.a: 0.33, ring.strain.b: 0.11}",
+                                     "skills.reach.actuators=[p, q]"))
+    assert {r["variation"]: r["status"] for r in rows}["q"] == "SUCCESS"
+    with pytest.raises(ValueError, match=r"sets scene\.disabled_actuators itself"):
+        run_experiment("disabled", DATA / "linear_reach.yaml", tmp_path / "clash", workers=1,
+                       overrides=("scene.disabled_actuators=[p]",))
+
+
+def test_start_perturbations_stay_within_three_millimetres_and_five_degrees_and_differ_by_seed():
+    draws = [start_perturbation(seed) for seed in range(200)]
+    assert all(abs(x) <= 0.003 and abs(y) <= 0.003 and abs(yaw) <= 5.0 for x, y, yaw in draws)
+    assert len(set(draws)) == 200
+    assert max(abs(x) for x, _, _ in draws) > 0.0027 and max(abs(yaw) for _, _, yaw in draws) > 4.5  # spans the box
+
+
+def test_robustness_sweep_is_the_same_for_one_and_two_workers_and_moves_the_cube_start(calibration_cache, tmp_path):
+    shift = ROOT / "sequences" / "shift.yaml"
+    one = run_robustness(shift, tmp_path / "one", seeds=2, workers=1, cache_dir=calibration_cache)
+    run_robustness(shift, tmp_path / "two", seeds=2, workers=2, cache_dir=calibration_cache)
+    assert (tmp_path / "one" / "robustness.csv").read_text() == (tmp_path / "two" / "robustness.csv").read_text()
+    assert [(r["seed"], r["skill"]) for r in one] == [(0, "shift"), (1, "shift")]
+    assert one[0]["offset_x_mm"] == start_perturbation(0)[0] * 1000
+    assert "runs succeeded" in (tmp_path / "one" / "robustness.md").read_text()
+    later = run_robustness(shift, tmp_path / "later", seeds=1, workers=1, cache_dir=calibration_cache, first_seed=1)
+    assert later == one[1:]  # a later first seed runs the same starts as the sweep that reached them
+
+
+def test_experiment_cli_refuses_a_set_it_would_ignore_or_overwrite(capsys):
+    from funnels.cli import main
+
+    assert main(["experiment", "table-sliding", str(ROOT / "sequences" / "table_sliding.yaml"),
+                 "--set", "control.rate_hz=10"]) == 2
+    assert main(["experiment", "object-size", str(ROOT / "sequences" / "shift.yaml"),
+                 "--set", "scene.cube_width_m=0.05"]) == 2
+    assert "sets scene.cube_width_m itself" in capsys.readouterr().err

@@ -107,11 +107,11 @@ def test_every_actuator_moves_its_own_sensors_monotonically_and_disabled_ones_do
 
 
 def test_cube_deforms_the_fingers_it_touches_and_no_others():
-    scene = CubeScene()
+    scene = CubeScene(CubeSceneConfig(grasp="pinch"))
     touching = set(scene.contacts(CUBE)) - {"palm"}
-    assert {"thumb", "ring"} <= touching and not touching & {"index", "little"}
+    assert {"thumb", "ring", "middle"} <= touching and not touching & {"index", "little"}
     free = HandSimulation()
-    free.command(initial_actuation_vector(DEFAULT_HAND, scene.config.initial_actuation))
+    free.command(initial_actuation_vector(DEFAULT_HAND, scene.config.actuation))
     free.advance(4.0)
     scene.advance(2.0)
     diff = np.abs(scene.read() - free.read()) / nominal_ranges(DEFAULT_HAND, scene.model)
@@ -125,13 +125,14 @@ def test_cube_deforms_the_fingers_it_touches_and_no_others():
     free.close()
 
 
-@pytest.mark.parametrize("inclination", [0.0, 90.0, 180.0, 270.0])
-def test_initial_grasp_holds_the_cube_for_ten_seconds(inclination):
-    scene = CubeScene(CubeSceneConfig(palm_inclination_deg=inclination))
+@pytest.mark.parametrize("inclination", [float(d) for d in range(0, 360, 30)])
+def test_pinch_grasp_holds_the_cube_for_ten_seconds_at_every_palm_inclination(inclination):
+    scene = CubeScene(CubeSceneConfig(grasp="pinch", palm_inclination_deg=inclination))
     start = scene.cube_pose().position_m
     scene.advance(10.0)
     assert np.linalg.norm(scene.cube_pose().position_m - start) < 0.005
-    assert "thumb" in scene.contacts(CUBE)
+    touching = set(scene.contacts(CUBE))
+    assert {"thumb", "ring", "middle"} <= touching and "palm" not in touching  # held off the palm
     scene.close()
 
 
@@ -197,7 +198,8 @@ def test_cube_teleported_into_the_palm_is_a_penetration_fault():
 def test_frames_render_headless_to_png_and_gif(tmp_path):
     from PIL import Image
 
-    from hand.render import render_frame, save_gif, save_png
+    from funnels.images import save_gif, save_png
+    from hand.render import render_frame
 
     scene = CubeScene()
     frames = []
@@ -211,3 +213,18 @@ def test_frames_render_headless_to_png_and_gif(tmp_path):
     assert Image.open(tmp_path / "a.gif").n_frames == 3
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.gif", "a.png"]  # no temporary files left
     scene.close()
+
+
+def test_unknown_grasp_is_refused():
+    with pytest.raises(ValueError, match="grasp must be one of palm, pinch"):
+        CubeSceneConfig(grasp="claw")
+
+
+def test_a_simulation_writes_nothing_to_stdout():
+    """stdout carries the CLI's JSON results; Bullet's own `argv[0]=` on connecting must not reach it."""
+    import subprocess
+    import sys
+
+    code = "from hand.simulation import HandSimulation; HandSimulation().close(); print('done')"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout == "done\n"

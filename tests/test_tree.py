@@ -264,3 +264,19 @@ def test_a_skills_object_delta_covers_only_its_own_ticks(tmp_path):
     assert slow["status"] == "INTERRUPTED"
     assert reach["object_delta"]["translation_m"][0] == pytest.approx(0.001 * (reach["ticks"] - 1))
     assert lower["object_delta"]["translation_m"][0] == pytest.approx(0.001 * (lower["ticks"] - 1))
+
+
+def test_object_delta_reports_the_turn_about_the_palm_normal_and_the_tilt():
+    import numpy as np
+    from scipy.spatial.transform import Rotation
+
+    from funnels.tree.executor import _delta
+    from funnels.tree.leaves import Execution
+
+    start = Rotation.from_euler("z", 10, degrees=True)
+    end = Rotation.from_euler("x", 20, degrees=True) * Rotation.from_euler("z", 90, degrees=True) * start
+    run = Execution("spin", "funnel", start_pose=(np.zeros(3), start), end_pose=(np.array([0.01, 0, 0]), end))
+    delta = _delta(run)
+    assert delta["yaw_deg"] == pytest.approx(90.0, abs=0.01)
+    assert delta["tilt_deg"] == pytest.approx(20.0, abs=0.01)
+    assert delta["translation_m"] == [0.01, 0.0, 0.0]

@@ -43,18 +43,31 @@ class NodeInfo:
     depth: int
 
 
-def funnel_skill(name: str, spec: FunnelSpec, sequence: Sequence, target_full: np.ndarray | None) -> FunnelSkill:
-    """The controller's view of a funnel: dims resolved, target from the file or the demonstration."""
+def funnel_skill(name: str, spec: FunnelSpec, sequence: Sequence, target_full: np.ndarray | None,
+                 demo_start: np.ndarray | None = None) -> FunnelSkill:
+    """The controller's view of a funnel: dims resolved, target from the file or the demonstration.
+
+    With `target_mode: change` the target is the demonstration's change of Δs (its last Δs minus
+    the Δs it began from); the controller adds it to the Δs the skill starts from.
+    """
     dims = select_dims(sequence.names.sensors, spec.target_dims)
+    rows = [sequence.names.sensors.index(d) for d in dims]
+    change = spec.target_mode == "change"
     if spec.target is not None:
         target = np.array([spec.target[d] for d in dims])
     else:
         assert target_full is not None, f"skill {name} has no recorded demonstration target"
-        target = target_full[[sequence.names.sensors.index(d) for d in dims]]
+        target = target_full[rows]
+    if change:
+        if demo_start is None:
+            raise ValueError(f"skill {name}: target_mode: change, but its memory has no demonstration start "
+                             "(recorded before target_mode existed): record the demonstration again with --fresh")
+        target = target - demo_start[rows]
     control = sequence.head.control
     return FunnelSkill(name, dims, tuple(spec.actuators), target, spec.threshold,
                        spec.max_jacobians or control.max_jacobians, spec.max_ticks or control.max_ticks,
-                       spec.probe_amplitude, spec.max_step, spec.track, spec.patience, spec.broyden)
+                       spec.probe_amplitude, spec.max_step, spec.track, spec.patience, spec.broyden,
+                       target_is_change=change)
 
 
 class TreeBuilder:

@@ -25,6 +25,7 @@ from py_trees.common import Status
 
 from funnels.demo import target_from_demonstration
 from funnels.files import AtomicTextStream, atomic_write_text
+from funnels.images import save_gif
 from funnels.memory import FunnelMemory
 from funnels.plant import PlantFault
 from funnels.tree.build import TreeBuilder, funnel_skill, ordered_nodes
@@ -50,13 +51,17 @@ class RunOptions:
     on_view: Callable[[int, str], None] | None = None  # receives the tree exactly as the live view draws it
 
 
-def prepare_memories(sequence: Sequence, rig: Rig, options: RunOptions) -> tuple[dict[str, FunnelMemory], list[str]]:
-    """Each funnel's memory (loaded, or new), with a target; records missing demonstrations."""
+def prepare_memories(sequence: Sequence, rig: Rig, options: RunOptions,
+                     only: set[str] | None = None) -> tuple[dict[str, FunnelMemory], list[str]]:
+    """Each funnel's memory (loaded, or new), with a target; records missing demonstrations.
+
+    `only` limits it to those skills (`funnels demo` records one).
+    """
     memories: dict[str, FunnelMemory] = {}
     recorded: list[str] = []
     plant = rig.plant
     for name, spec in sequence.skills.items():
-        if not isinstance(spec, FunnelSpec) or spec.target_from is not None:
+        if not isinstance(spec, FunnelSpec) or spec.target_from is not None or (only and name not in only):
             continue
         path = sequence.memory_path(name)
         if path.exists() and not options.fresh:
@@ -64,17 +69,24 @@ def prepare_memories(sequence: Sequence, rig: Rig, options: RunOptions) -> tuple
         else:
             memory = FunnelMemory(tuple(plant.sensors), tuple(plant.actuators), rig.deformation.normaliser,
                                   fingerprint=rig.fingerprint)
-        if spec.target is None and name not in memory.targets:
+        wants_change = any(isinstance(s, FunnelSpec) and s.target_mode == "change" and (s.target_from or n) == name
+                           for n, s in sequence.skills.items())  # itself, or a funnel sharing its target
+        needs_start = wants_change and name not in memory.demo_starts
+        if spec.target is None and (name not in memory.targets or needs_start):
             assert spec.demo is not None and rig.demonstrate is not None
             options.echo(f"recording the demonstration of {name} ({_describe(spec.demo)})")
             held = plant.actuation()
-            readings = rig.demonstrate(spec.demo)
+            memory.demo_starts[name] = rig.deformation.state(plant.read(), held)
+            try:
+                readings = rig.demonstrate(spec.demo)
+            except PlantFault as fault:
+                raise PlantFault(f"during the demonstration of {name}: {fault.reason}") from fault
             memory.targets[name] = target_from_demonstration(readings, held, rig.deformation.free)
             recorded.append(name)
             rig.restart()
         memories[name] = memory
     for name, spec in sequence.skills.items():  # funnels that share another's target share its memory
-        if isinstance(spec, FunnelSpec) and spec.target_from is not None:
+        if isinstance(spec, FunnelSpec) and spec.target_from in memories:
             memories[name] = memories[spec.target_from]
     return memories, recorded
 
@@ -108,7 +120,11 @@ def run_sequence(sequence: Sequence, options: RunOptions, rig: Rig | None = None
     py_trees.blackboard.Blackboard.clear()
     wall_start = time.perf_counter()
     own_rig = rig is None
-    rig = rig or build_rig(sequence.head.scene, options.seed, options.cache_dir, show_progress=options.live)
+    try:
+        rig = rig or build_rig(sequence.head.scene, options.seed, options.cache_dir, show_progress=options.live)
+    except PlantFault as fault:  # the scene itself failed: the grasp did not hold the cube
+        return _failed_before_the_tree(sequence, options, wall_start, f"plant fault while forming the scene: "
+                                                                      f"{fault.reason}")
     try:
         return _run(sequence, options, rig, wall_start)
     finally:
@@ -116,10 +132,30 @@ def run_sequence(sequence: Sequence, options: RunOptions, rig: Rig | None = None
             rig.close()
 
 
+def _failed_before_the_tree(sequence: Sequence, options: RunOptions, wall_start: float,
+                            reason: str) -> dict[str, Any]:
+    """FAILURE with its reason, a log and a report as every run leaves them, but no tick run."""
+    report = {"sequence": sequence.name, "status": "FAILURE", "reason": reason, "seed": options.seed, "ticks": 0,
+              "sim_time_s": 0.0, "wall_time_s": round(time.perf_counter() - wall_start, 2),
+              "demonstrations_recorded": [], "overrides": sequence.overrides, "skills": []}
+    log = _LogWriter(options.log)
+    log.write({"record": "tree", "sequence": sequence.name, "seed": options.seed, "nodes": []})
+    log.write({"record": "end", "status": "FAILURE", "reason": reason, "ticks": 0})
+    log.close()
+    if options.report is not None:
+        atomic_write_text(options.report, json.dumps(report, indent=2) + "\n")
+    options.echo(reason)
+    return report
+
+
 def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -> dict[str, Any]:
     control = sequence.head.control
-    memories, recorded = prepare_memories(sequence, rig, options)
-    skills = {name: funnel_skill(name, spec, sequence, memories[name].targets.get(spec.target_from or name))
+    try:
+        memories, recorded = prepare_memories(sequence, rig, options)
+    except PlantFault as fault:
+        return _failed_before_the_tree(sequence, options, wall_start, f"plant fault: {fault.reason}")
+    skills = {name: funnel_skill(name, spec, sequence, memories[name].targets.get(spec.target_from or name),
+                                 memories[name].demo_starts.get(spec.target_from or name))
               for name, spec in sequence.skills.items() if isinstance(spec, FunnelSpec)}
     builder = TreeBuilder(sequence, rig, memories, skills)
     root = builder.build()
@@ -131,7 +167,7 @@ def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -
     period = 1.0 / control.rate_hz
     status, reason, tick = "RUNNING", "", 0
     view = _View(options, tree_record)
-    slide = _SlideStats()
+    slide = _SlideStats(ordered)
     seen_events: dict[int, int] = {}
     try:
         for tick in range(1, control.max_ticks + 1):
@@ -144,7 +180,7 @@ def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -
             states = {info.id: NodeState(b.status.value, b.feedback_message) for info, b in ordered}
             record = _tick_record(tick, tick * period, states, builder, rig, seen_events)
             log.write(record)
-            slide.observe(record, ordered)
+            slide.observe(record)
             view.show(tick, states, builder)
             if options.record is not None and rig.frame is not None:
                 frames.append(rig.frame())
@@ -178,8 +214,6 @@ def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -
     if options.report is not None:
         atomic_write_text(options.report, json.dumps(report, indent=2) + "\n")
     if options.record is not None and frames:
-        from hand.render import save_gif
-
         save_gif(frames[:: max(1, len(frames) // 150)], options.record, fps=10)
     return report
 
@@ -227,13 +261,19 @@ def _tick_record(tick: int, time_s: float, states: dict[str, NodeState], builder
     return record
 
 
-def _delta(run: Execution) -> dict[str, list[float]] | None:
+def _delta(run: Execution) -> dict[str, Any] | None:
     if run.start_pose is None or run.end_pose is None:
         return None
     (p0, r0), (p1, r1) = run.start_pose, run.end_pose
-    rotation = (r1 * r0.inv()).as_rotvec(degrees=True)  # type: ignore[attr-defined]
+    turn = r1 * r0.inv()  # type: ignore[attr-defined]
+    x_axis = turn.apply([1.0, 0.0, 0.0])
+    z_axis = turn.apply([0.0, 0.0, 1.0])
     return {"translation_m": [round(float(v), 5) for v in p1 - p0],
-            "rotation_deg": [round(float(v), 3) for v in rotation]}
+            "rotation_deg": [round(float(v), 3) for v in turn.as_rotvec(degrees=True)],
+            # about the palm normal (counter-clockwise positive), and how far the object's own
+            # normal tipped away from the palm normal: the figures a spin is judged by
+            "yaw_deg": round(float(np.degrees(np.arctan2(x_axis[1], x_axis[0]))), 2),
+            "tilt_deg": round(float(np.degrees(np.arccos(np.clip(z_axis[2], -1.0, 1.0)))), 2)}
 
 
 def _report(sequence: Sequence, options: RunOptions, status: str, reason: str, ticks: int, sim_time_s: float,
@@ -250,6 +290,8 @@ def _report(sequence: Sequence, options: RunOptions, status: str, reason: str, t
         delta = _delta(run)
         if delta is not None:
             entry["object_delta"] = delta
+        if run.contacts_after is not None:
+            entry["contacts_after_n"] = run.contacts_after  # what touches the object as the skill ends
         skills.append(entry)
     return {"sequence": sequence.name, "status": status, "reason": reason, "seed": options.seed, "ticks": ticks,
             "sim_time_s": round(sim_time_s, 3), "wall_time_s": round(time.perf_counter() - wall_start, 2),
@@ -260,19 +302,19 @@ class _SlideStats:
     """The report's `slide` section: over the ticks a node named `slide` runs, the wrist's normal force
     and how far the object went; the target is the force when the slide began (what `press` reached)."""
 
-    def __init__(self) -> None:
+    def __init__(self, ordered: list) -> None:
+        self.ids = {info.id for info, _ in ordered if info.name == "slide"}
         self.before: list[float] = []
         self.forces: list[float] = []
         self.x: list[float] = []
         self.contact: list[float] = []
         self.penetration: list[float] = []
 
-    def observe(self, record: dict[str, Any], ordered: list) -> None:
+    def observe(self, record: dict[str, Any]) -> None:
         measure = record.get("measure")
         if measure is None or "force_n" not in measure:
             return
-        ids = {info.id for info, _ in ordered if info.name == "slide"}
-        running = any(n["id"] in ids and n["status"] == "RUNNING" for n in record["nodes"])
+        running = any(n["id"] in self.ids and n["status"] == "RUNNING" for n in record["nodes"])
         if running:
             self.forces.append(measure["force_n"])
             self.x.append(measure["object_x_m"])

@@ -38,6 +38,7 @@ class Execution:
     ended: bool = False
     start_pose: tuple[np.ndarray, object] | None = field(default=None, repr=False)
     end_pose: tuple[np.ndarray, object] | None = field(default=None, repr=False)
+    contacts_after: dict[str, float] | None = None  # true contact forces (N) when it ended, in simulation
 
 
 class RigLeaf(py_trees.behaviour.Behaviour):
@@ -63,6 +64,8 @@ class RigLeaf(py_trees.behaviour.Behaviour):
         run = self.executions[-1]
         run.ended = True
         run.end_pose = self.rig.object_pose() if self.rig.object_pose else None
+        if self.rig.true_contacts:
+            run.contacts_after = {k: round(v, 3) for k, v in sorted(self.rig.true_contacts().items())}
         if run.status == "RUNNING":
             run.status = "INTERRUPTED" if new_status == Status.INVALID else new_status.value
             run.reason = run.reason or ("stopped by its parent" if new_status == Status.INVALID else "")

@@ -80,14 +80,14 @@ def _linear_rig(scene: Scene) -> Rig:
 def _cube_rig(scene: Scene, seed: int, cache_dir: Path | None, show_progress: bool) -> Rig:
     from hand.demonstrator import Demonstration, demonstrate
     from hand.render import render_frame
-    from hand.scenes import CUBE, INITIAL_GRASP, CubeScene, CubeSceneConfig, calibrate_hand
+    from hand.scenes import CUBE, CubeScene, CubeSceneConfig, calibrate_hand
     from hand.sensors import nominal_ranges
 
     config = CubeSceneConfig(
         cube_width_m=scene.cube_width_m, palm_inclination_deg=scene.palm_inclination_deg,
         disabled_actuators=tuple(scene.disabled_actuators), cube_offset_m=scene.cube_offset_m,
         cube_yaw_deg=scene.cube_yaw_deg, sensor_noise_std=scene.sensor_noise_std,
-        initial_actuation=dict(scene.initial_actuation or INITIAL_GRASP))
+        grasp=scene.grasp, initial_actuation=dict(scene.initial_actuation) if scene.initial_actuation else None)
     free = calibrate_hand(cache_dir=cache_dir, show_progress=show_progress)
     sim = CubeScene(config, seed=seed)
     ranges = nominal_ranges(sim.spec, sim.model)

@@ -20,7 +20,8 @@ Fraction = Annotated[float, Field(ge=0.0, le=1.0)]
 
 
 class Scene(Strict):
-    """Where the skills run. `cube`: the simulated hand holding a cube; `linear`: s = J·a (for trying trees)."""
+    """Where the skills run. `cube`: the simulated hand holding a cube; `table`: the hand on a Franka
+    Panda above an object on a table; `linear`: an analytic plant s = J·a (for trying trees)."""
 
     task: Literal["cube", "linear", "table"] = "cube"
     object: Literal["low", "mid", "tall"] = Field("mid", description="table task: the object to slide (3, 5, 8 cm)")
@@ -30,7 +31,10 @@ class Scene(Strict):
     cube_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     cube_yaw_deg: float = Field(0.0, ge=-45.0, le=45.0)
     sensor_noise_std: float = Field(0.0, ge=0.0, le=0.01)
-    initial_actuation: dict[str, Fraction] | None = Field(None, description="the grasp the scene starts from")
+    grasp: Literal["palm", "pinch"] = Field("palm", description="cube task: on the palm, or off it between "
+                                            "thumb and fingertips")
+    initial_actuation: dict[str, Fraction] | None = Field(None, description="the inflation the grasp is formed "
+                                                          "with (default: the grasp's own)")
     sensors: list[str] | None = Field(None, description="linear task: sensor names")
     actuators: list[str] | None = Field(None, description="linear task: actuator names")
     jacobian: list[list[float]] | None = Field(None, description="linear task: J, one row per sensor")
@@ -81,8 +85,12 @@ class Entry(Strict):
 
 class FunnelSpec(Strict):
     model_config = ConfigDict(extra="forbid", frozen=True,
-                              json_schema_extra={"anyOf": [{"required": ["demo"]}, {"required": ["target"]},
-                                                           {"required": ["target_from"]}]})
+                              json_schema_extra={
+                                  "anyOf": [{"required": ["demo"]}, {"required": ["target"]},
+                                            {"required": ["target_from"]}],
+                                  "if": {"properties": {"target_mode": {"const": "change"}},
+                                         "required": ["target_mode"]},
+                                  "then": {"anyOf": [{"required": ["demo"]}, {"required": ["target_from"]}]}})
 
     type: Literal["funnel"]
     demo: Demo | None = None
@@ -101,6 +109,9 @@ class FunnelSpec(Strict):
     patience: int | None = Field(None, ge=1, le=100, description="ticks without progress before a new Jacobian")
     broyden: bool = Field(False, description="refine the Jacobian after every step (Broyden's secant update)")
     target_from: str | None = Field(None, description="use that funnel's target and memory (the same funnel)")
+    target_mode: Literal["absolute", "change"] = Field(
+        "absolute", description="absolute: reach the demonstration's last Δs (the paper); change: add the "
+                                "demonstration's change of Δs to the Δs the skill starts from")
 
     @model_validator(mode="after")
     def _has_target(self) -> FunnelSpec:
@@ -108,6 +119,8 @@ class FunnelSpec(Strict):
             raise ValueError("probe_amplitude must not be 0")
         if self.demo is None and self.target is None and self.target_from is None:
             raise ValueError("a funnel needs a target: give demo, target or target_from")
+        if self.target_mode == "change" and self.demo is None and self.target_from is None:
+            raise ValueError("target_mode: change needs a demo (the change is the demonstration's)")
         return self
 
 
