@@ -44,9 +44,10 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
 
 def cmd_schema(args: argparse.Namespace) -> int:
+    from funnels.task import registered_tasks
     from funnels.tree.schema import json_schema
 
-    print(json.dumps(json_schema(), indent=2))
+    print(json.dumps(json_schema([t.scene_model for t in registered_tasks().values()]), indent=2))
     return EXIT_OK
 
 
@@ -111,7 +112,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
         print(f"{args.file}: skills.{args.skill}: not a funnel skill with a demo", file=sys.stderr)
         return EXIT_BAD_INPUT
     try:
-        rig = build_rig(sequence.head.scene, args.seed, args.cache)
+        rig = build_rig(sequence, args.seed, args.cache)
     except PlantFault as fault:
         print(f"funnels demo: plant fault while forming the scene: {fault.reason}; nothing stored", file=sys.stderr)
         return EXIT_FAILURE
@@ -140,6 +141,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     from funnels.tree.executor import run_sequence
 
     sequence = _load(args)
+    if args.record is not None and not sequence.task.can_render:
+        print(f"{args.file}: scene.task: --record needs frames, and the {sequence.task.name} task cannot render",
+              file=sys.stderr)
+        return EXIT_BAD_INPUT
     interrupted = {"flag": False}
 
     def on_sigint(signum: int, frame: FrameType | None) -> None:
@@ -162,26 +167,51 @@ def cmd_run(args: argparse.Namespace) -> int:
 def cmd_scene(args: argparse.Namespace) -> int:
     from funnels.images import save_png
     from funnels.tree.rig import build_rig
-    from hand.render import render_frame
 
     sequence = _load(args)
-    if sequence.head.scene.task != "cube":
-        print(f"{args.file}: scene.task: only the cube scene can be rendered", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    rig = build_rig(sequence.head.scene, args.seed, args.cache, show_progress=False)
+    rig = build_rig(sequence, args.seed, args.cache, show_progress=False)
     try:
-        save_png(render_frame(rig.plant, args.width, args.height), args.png)  # type: ignore[arg-type]
-        assert rig.object_pose is not None and rig.true_contacts is not None
-        position, _ = rig.object_pose()
-        print(json.dumps({
-            "png": str(args.png), "cube_width_m": sequence.head.scene.cube_width_m,
-            "palm_inclination_deg": sequence.head.scene.palm_inclination_deg,
-            "cube_position_palm_m": [round(float(v), 5) for v in position],
-            "contacts_n": {k: round(v, 3) for k, v in sorted(rig.true_contacts().items())},
-        }))
+        summary: dict = {"task": sequence.task.name, "scene": sequence.head.scene.model_dump(mode="json")}
+        if args.png is not None:
+            if rig.frame is None:
+                print(f"{args.file}: scene.task: the {sequence.task.name} task cannot render", file=sys.stderr)
+                return EXIT_BAD_INPUT
+            save_png(rig.frame(args.width, args.height), args.png)
+            summary["png"] = str(args.png)
+        if rig.object_pose is not None:
+            position, _ = rig.object_pose()
+            summary["object_position_palm_m"] = [round(float(v), 5) for v in position]
+            if args.hold_s > 0:
+                summary.update(_hold(rig, args.hold_s, sequence.head.control.rate_hz))
+        if rig.true_contacts is not None:
+            summary["contacts_n"] = {k: round(v, 3) for k, v in sorted(rig.true_contacts().items())}
+        print(json.dumps(summary))
     finally:
         rig.close()
     return EXIT_OK
+
+
+HELD_DRIFT_M = 0.003  # a grasp holds when the object moves less than this while the actuation is held
+
+
+def _hold(rig, seconds: float, rate_hz: float) -> dict:
+    """Holds the actuation for `seconds` in control periods; how far the object went, and whether it stayed."""
+    import numpy as np
+
+    start, _ = rig.object_pose()
+    fault = None
+    for _ in range(max(1, round(seconds * rate_hz))):
+        try:
+            rig.plant.advance(1.0 / rate_hz)
+        except PlantFault as error:
+            fault = error.reason
+            break
+    end, _ = rig.object_pose()
+    drift = float(np.linalg.norm(end - start))
+    out = {"hold_s": seconds, "held": fault is None and drift < HELD_DRIFT_M, "drift_m": round(drift, 5)}
+    if fault:
+        out["fault"] = fault
+    return out
 
 
 def cmd_experiment(args: argparse.Namespace) -> int:
@@ -317,9 +347,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-live", action="store_true", help="plain progress lines instead of the live tree")
     p.add_argument("--record", type=Path, metavar="OUT.gif")
     p.set_defaults(run=cmd_run)
-    p = with_common(sub.add_parser("scene", help="render the sequence's scene at its start to a PNG"))
+    p = with_common(sub.add_parser("scene", help="the sequence's scene at its start: a PNG, and whether it holds"))
     p.add_argument("file")
-    p.add_argument("--png", required=True, type=Path)
+    p.add_argument("--png", type=Path, help="render the start to this PNG")
+    p.add_argument("--hold-s", type=float, default=0.0, help="then hold the actuation this long and report "
+                                                              "the object's drift (held, drift_m, contacts_n)")
     p.add_argument("--width", type=int, default=640)
     p.add_argument("--height", type=int, default=480)
     p.set_defaults(run=cmd_scene)

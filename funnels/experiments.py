@@ -237,6 +237,7 @@ def _robust_job(job: tuple[str, int, str | None, str, tuple[str, ...]]) -> list[
                 if isinstance(spec, FunnelSpec) and spec.target_from is None]
     ox, oy, oz = base.head.scene.cube_offset_m  # perturbed around the file's own start
     sequence = load_sequence(Path(file), [*overrides, f"scene.cube_offset_m=[{ox + x}, {oy + y}, {oz}]",
+                                          "scene.start_jitter_m=0",  # the sweep's own perturbation only
                                           f"scene.cube_yaw_deg={base.head.scene.cube_yaw_deg + yaw}", *memories])
     report = run_sequence(sequence, RunOptions(seed=seed, cache_dir=Path(cache) if cache else None, fresh=True,
                                                echo=lambda line: None))
@@ -301,8 +302,8 @@ def _span(rows: list[dict[str, Any]], key: str, fmt: str = "{:.0f}") -> str:
 SLIDE_OBJECTS = ("low", "mid", "tall")
 
 
-def _slide_job(job: tuple[str, str, int, str | None, str]) -> dict[str, Any]:
-    file, obj, seed, cache, memory = job
+def _slide_job(job: tuple[str, str, int, str | None, str, bool]) -> dict[str, Any]:
+    file, obj, seed, cache, memory, feedback = job
     sequence = load_sequence(Path(file), [f"scene.object={obj}",
                                           *(f"skills.{n}.memory={memory}" for n, s in
                                             load_sequence(Path(file)).skills.items()
@@ -310,7 +311,8 @@ def _slide_job(job: tuple[str, str, int, str | None, str]) -> dict[str, Any]:
     report = run_sequence(sequence, RunOptions(seed=seed, cache_dir=Path(cache) if cache else None, frozen=True,
                                                echo=lambda line: None))
     probed = {s["name"]: s.get("jacobians_probed") for s in report["skills"]}
-    return {"object": obj, "sequence": sequence.name, "status": report["status"], "reason": report["reason"],
+    return {"object": obj, "sequence": sequence.name, "feedback": feedback,
+            "period_s": 1.0 / sequence.head.control.rate_hz, "status": report["status"], "reason": report["reason"],
             "slide": report.get("slide"), "press_jacobians_probed": probed.get("press"),
             "hold_jacobians_probed": probed.get("hold")}
 
@@ -319,8 +321,8 @@ def run_table_sliding(file: Path, baseline: Path, out: Path, workers: int, seed:
                       cache_dir: Path | None = None) -> list[dict[str, Any]]:
     """Each object with the feedback (FILE) and without (the baseline), a CSV and Fig. 7's force plot."""
     out.mkdir(parents=True, exist_ok=True)
-    jobs = [(str(f), obj, seed, str(cache_dir) if cache_dir else None, str((out / f"memory-{k}-{obj}.npz").resolve()))
-            for k, f in enumerate((file, baseline)) for obj in SLIDE_OBJECTS]
+    jobs = [(str(f), obj, seed, str(cache_dir) if cache_dir else None, str((out / f"memory-{k}-{obj}.npz").resolve()),
+             f == file) for k, f in enumerate((file, baseline)) for obj in SLIDE_OBJECTS]
     rows = map_jobs(_slide_job, jobs, workers)
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
@@ -348,8 +350,8 @@ def _plot_slides(rows: list[dict[str, Any]], path: Path) -> None:
     for ax, obj in zip(axes, SLIDE_OBJECTS, strict=True):
         for r in (r for r in rows if r["object"] == obj and r["slide"]):
             s = r["slide"]
-            t = [k * 0.2 for k in range(len(s["force_series_n"]))]
-            feedback = "open_loop" not in r["sequence"]
+            t = [k * r["period_s"] for k in range(len(s["force_series_n"]))]
+            feedback = r["feedback"]
             ax.plot(t, s["force_series_n"], "-" if feedback else "--", color="C0" if feedback else "C3",
                     label="deformation feedback" if feedback else "open loop (no feedback)")
             if feedback:
@@ -357,7 +359,7 @@ def _plot_slides(rows: list[dict[str, Any]], path: Path) -> None:
                 ax.axhline(target, color="k", lw=0.8)
                 ax.axhspan(target - 1, target + 1, color="C0", alpha=0.08)
         ax.set_title(f"{obj} object ({heights[obj]})")
-        ax.set_xlabel("time during the 25 cm slide (s)")
+        ax.set_xlabel("time during the slide (s)")
     axes[0].set_ylabel("wrist normal force (N)")
     axes[0].legend(fontsize=7, loc="lower left")
     fig.tight_layout()

@@ -23,12 +23,16 @@ class PlantFault(RuntimeError):
 
 @runtime_checkable
 class Plant(Protocol):
-    """What a controller may use. Actuation is commanded air mass, normalised 0..1."""
+    """What a controller may use, shaped after Gymnasium's Env. Actuation is commanded air mass,
+    normalised 0..1 within `bounds`; `advance` lets time pass and is the executor's alone."""
 
     actuators: tuple[str, ...]
     sensors: tuple[str, ...]
 
-    def reset(self, seed: int | None = None) -> None: ...
+    @property
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]: ...  # (low, high) per actuator, normalised
+
+    def reset(self, seed: int | None = None) -> np.ndarray: ...  # back to the start; the first reading
 
     def actuation(self) -> np.ndarray: ...
 
@@ -37,6 +41,8 @@ class Plant(Protocol):
     def read(self) -> np.ndarray: ...
 
     def advance(self, seconds: float) -> None: ...
+
+    def close(self) -> None: ...  # release the physics client or the device; idempotent
 
 
 class AnalyticPlant:
@@ -57,9 +63,14 @@ class AnalyticPlant:
         self._a = self._start.copy()
         self.time_s = 0.0
 
-    def reset(self, seed: int | None = None) -> None:
+    @property
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.zeros(len(self.actuators)), np.ones(len(self.actuators))
+
+    def reset(self, seed: int | None = None) -> np.ndarray:
         self._a = np.where(self._enabled, self._start, 0.0)
         self.time_s = 0.0
+        return self.read()
 
     def actuation(self) -> np.ndarray:
         return self._a.copy()
@@ -79,11 +90,15 @@ class AnalyticPlant:
         self._enabled[i] = False
         self._a[i] = 0.0
 
+    def close(self) -> None:
+        """Nothing to release."""
 
-def linear_plant(J: np.ndarray, offset: np.ndarray | None = None, start: np.ndarray | None = None) -> AnalyticPlant:
-    """s = offset + J·a: its Jacobian is J exactly."""
+
+def linear_plant(J: np.ndarray, offset: np.ndarray | None = None, start: np.ndarray | None = None,
+                 actuators: tuple[str, ...] | None = None, sensors: tuple[str, ...] | None = None) -> AnalyticPlant:
+    """s = offset + J·a: its Jacobian is J exactly. Names default to a0.., s0.."""
     J = np.asarray(J, float)
     b = np.zeros(J.shape[0]) if offset is None else np.asarray(offset, float)
     n_s, n_a = J.shape
-    return AnalyticPlant(tuple(f"a{i}" for i in range(n_a)), tuple(f"s{i}" for i in range(n_s)),
+    return AnalyticPlant(actuators or tuple(f"a{i}" for i in range(n_a)), sensors or tuple(f"s{i}" for i in range(n_s)),
                          lambda a: b + J @ a, start)

@@ -7,8 +7,8 @@ The camera is fixed in the palm frame, so frames of runs at any palm inclination
 from __future__ import annotations
 
 import numpy as np
-import pybullet as pb
 
+from hand.bullet import pb
 from hand.simulation import HandSimulation
 
 DEFAULT_EYE_PALM = np.array([0.16, -0.20, 0.20])

@@ -102,7 +102,7 @@ class CubeScene(HandSimulation):
             self.disable(name)
         self.reset(seed)
 
-    def reset(self, seed: int | None = None) -> None:
+    def reset(self, seed: int | None = None) -> np.ndarray:
         super().reset(seed)
         cfg = self.config
         width = cfg.cube_width_m
@@ -112,6 +112,7 @@ class CubeScene(HandSimulation):
         self.start_pose = None
         self.add_box(CUBE, (width, width, width), mass, position, rotation)
         self.form_grasp()
+        return self.read()
 
     def form_grasp(self, close_s: float = 1.5, settle_s: float = 1.0) -> None:
         """Close the hand on the cube with gravity into the palm, then turn the palm as configured.

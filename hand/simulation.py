@@ -10,16 +10,14 @@ from __future__ import annotations
 
 import contextlib
 import os
-import sys
 import tempfile
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as pb
-from pybullet_utils.bullet_client import BulletClient
 from scipy.spatial.transform import Rotation
 
 from funnels.plant import PlantFault
+from hand.bullet import direct_client, pb
 from hand.model import HandModel, build_hand
 from hand.pneumatics import AirMassValves
 from hand.sensors import SensorModel
@@ -35,23 +33,6 @@ class Pose:
 
     position_m: np.ndarray
     rotation: Rotation
-
-
-def direct_client() -> BulletClient:
-    """A PyBullet client in DIRECT mode, without the `argv[0]=` Bullet prints to stdout on connecting.
-
-    The CLI's stdout carries its JSON results; the C library writes past Python, so file
-    descriptor 1 itself is pointed at /dev/null while the client connects.
-    """
-    sys.stdout.flush()
-    saved = os.dup(1)
-    try:
-        with open(os.devnull, "wb") as devnull:
-            os.dup2(devnull.fileno(), 1)
-            return BulletClient(connection_mode=pb.DIRECT)
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
 
 
 def palm_orientation(inclination_deg: float) -> Rotation:
@@ -176,13 +157,19 @@ class HandSimulation:
             self.close()
 
     # ----------------------------------------------------------------- Plant
-    def reset(self, seed: int | None = None) -> None:
-        """Back to a vented hand with no objects (scenes re-add theirs)."""
+    @property
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Normalised air mass: 0 vented, 1 the mass that reaches full pressure in free motion."""
+        return np.zeros(len(self.actuators)), np.ones(len(self.actuators))
+
+    def reset(self, seed: int | None = None) -> np.ndarray:
+        """Back to a vented hand with no objects (scenes re-add theirs); the first reading."""
         self.sensor_model.reseed(seed)
         self._build_world()
         self.valves.fill(np.zeros(len(self.valves.vented_kg)))
         for name in self._disabled:
             self.valves.disable(self.actuators.index(name))
+        return self.read()
 
     def actuation(self) -> np.ndarray:
         return self.valves.commanded.copy()

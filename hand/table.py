@@ -14,12 +14,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as pb
-import pybullet_data
 from scipy.spatial.transform import Rotation
 
 from funnels.plant import PlantFault
-from hand.simulation import OBJECT_GROUP, WORLD_GROUP, HandSimulation, direct_client
+from hand.bullet import direct_client, pb, pybullet_data
+from hand.simulation import OBJECT_GROUP, WORLD_GROUP, HandSimulation
 from hand.spec import DEFAULT_HAND, HandSpec
 
 ARM_ACTUATORS = ("arm.x", "arm.y", "arm.z")
@@ -63,15 +62,17 @@ class TableScene(HandSimulation):
     fixed_base = False
 
     def __init__(self, obj: str = "mid", spec: HandSpec = DEFAULT_HAND, seed: int | None = 0,
-                 clearance_m: float = 0.004):
+                 clearance_m: float = 0.004, sensor_noise_std: float = 0.0,
+                 object_offset_m: tuple[float, float] | np.ndarray = (0.0, 0.0)):
         if obj not in OBJECTS:
             raise ValueError(f"unknown object {obj!r}: one of {', '.join(OBJECTS)}")
         self.obj = OBJECTS[obj]
         self.clearance_m = clearance_m
+        self.object_offset_m = np.array([*object_offset_m, 0.0], float)  # world x, y: from the seed (hand.tasks)
         self._ik = direct_client()
         self._ik.setAdditionalSearchPath(pybullet_data.getDataPath())
         self._ik_panda = self._ik.loadURDF("franka_panda/panda.urdf", list(PANDA_BASE), useFixedBase=True)
-        super().__init__(spec, 0.0, gravity=True, seed=seed)
+        super().__init__(spec, 0.0, gravity=True, sensor_noise_std=sensor_noise_std, seed=seed)
         self.actuators = (*spec.actuators, *ARM_ACTUATORS)
         self.reset(seed)
 
@@ -110,7 +111,7 @@ class TableScene(HandSimulation):
         self._flange = next(i for i in range(c.getNumJoints(self.panda))
                             if c.getJointInfo(self.panda, i)[12].decode() == "panda_hand")
 
-    def reset(self, seed: int | None = None) -> None:
+    def reset(self, seed: int | None = None) -> np.ndarray:
         super().reset(seed)
         c = self.client
         self._arm_offset = np.zeros(3)
@@ -141,7 +142,8 @@ class TableScene(HandSimulation):
         self.tare = self.wrist_wrench().copy()  # the sensor zeroed with the hand hanging free
         tip = self._ring_tip()
         tilt = Rotation.from_euler("y", -TABLE_SLOPE_DEG, degrees=True)
-        centre = np.array([tip[0], tip[1], self.table_height(tip[0])]) + tilt.apply([0.0, 0.0, sz / 2 + 1e-4])
+        x, y = tip[0] + self.object_offset_m[0], tip[1] + self.object_offset_m[1]
+        centre = np.array([x, y, self.table_height(x)]) + tilt.apply([0.0, 0.0, sz / 2 + 1e-4])
         self.add_box("object", self.obj.size_m, self.obj.mass_kg, np.zeros(3))
         body = self.objects["object"]
         c.resetBasePositionAndOrientation(body, list(centre), list(tilt.as_quat()))
@@ -150,6 +152,7 @@ class TableScene(HandSimulation):
         self._force_samples = []
         self.time_s = 0.0
         self.start_object_position = self.object_position()
+        return self.read()
 
     def _ring_tip(self) -> np.ndarray:
         """The lowest point of the ring finger (x, y of that link's box centre, z of its bottom)."""

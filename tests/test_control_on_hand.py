@@ -92,7 +92,7 @@ def test_reconfiguration_without_spin_shifts_the_cube_and_gaits_it_to_the_little
     memories = [f"skills.{n}.memory={tmp_path}/{n}.npz" for n in ("clamp", "spin", "shift")]
     sequence = load_sequence(ROOT / "sequences" / "cube_reconfiguration.yaml",
                              [*memories, "tree={sequence: [clamp, shift, shift, gait]}"])
-    rig = build_rig(sequence.head.scene, 0, calibration_cache, show_progress=False)
+    rig = build_rig(sequence, 0, calibration_cache, show_progress=False)
     try:
         start_height = rig.object_pose()[0][2]
         report = run_sequence(sequence, RunOptions(cache_dir=calibration_cache, echo=lambda line: None), rig=rig)

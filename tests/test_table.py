@@ -2,6 +2,7 @@
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from funnels.experiments import run_table_sliding
@@ -39,3 +40,30 @@ def test_without_feedback_the_force_leaves_the_band_for_at_least_one_object(runs
         if force["min"] < force["target"] - 1.0 or force["max"] > force["target"] + 1.0:
             left.append(obj)
     assert left, "the open-loop slide kept the force in the band: the feedback would not be seen to matter"
+
+
+def _slide_report(seed: int, cache: Path, tmp: Path) -> dict:
+    from funnels.tree.executor import RunOptions, run_sequence
+    from funnels.tree.loader import load_sequence
+
+    memories = [f"skills.press.memory={tmp}/press.npz"]
+    sequence = load_sequence(ROOT / "sequences" / "table_sliding.yaml", memories)
+    report = run_sequence(sequence, RunOptions(seed=seed, cache_dir=cache, fresh=True, frozen=True,
+                                               echo=lambda line: None))
+    report.pop("wall_time_s")
+    return report
+
+
+def test_the_seed_moves_the_objects_start_and_the_same_seed_gives_the_same_report(calibration_cache, tmp_path):
+    first, again, nominal = (_slide_report(s, calibration_cache, tmp_path) for s in (1, 1, 0))
+    assert first == again
+    assert first["slide"] != nominal["slide"]  # the object started elsewhere, so it slid differently
+
+
+def test_seeded_offsets_are_zero_for_seed_0_bounded_and_reproducible():
+    from hand.tasks import seeded_offset
+
+    assert seeded_offset(0, 0.002).tolist() == [0.0, 0.0, 0.0]
+    offsets = np.array([seeded_offset(s, 0.002) for s in range(1, 50)])
+    assert np.abs(offsets).max() <= 0.002 and offsets[:, :2].std() > 0.0005
+    assert seeded_offset(7, 0.002).tolist() == seeded_offset(7, 0.002).tolist()

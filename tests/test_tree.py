@@ -18,6 +18,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from funnels.cli import main
+from funnels.task import registered_tasks
 from funnels.tree.executor import RunOptions, run_sequence
 from funnels.tree.loader import SequenceError, load_sequence
 from funnels.tree.schema import json_schema
@@ -147,7 +148,7 @@ def _as_json(path: Path):
 
 
 def test_json_schema_accepts_every_sequence_and_rejects_what_a_schema_can_know():
-    schema = json_schema()
+    schema = json_schema([task.scene_model for task in registered_tasks().values()])
     jsonschema.Draft202012Validator.check_schema(schema)
     for path in GOOD:
         jsonschema.validate(_as_json(path), schema)
@@ -256,7 +257,7 @@ def test_a_skills_object_delta_covers_only_its_own_ticks(tmp_path):
     path = write(tmp_path, {"reach": REACH, "lower": LOWER, "slow": slow}, {"sequence": ["reach", "lower", "slow"]},
                  control={"rate_hz": 5, "max_ticks": 60})  # the tick limit stops the tree during `slow`
     sequence = load_sequence(path)
-    rig = build_rig(sequence.head.scene, seed=0)
+    rig = build_rig(sequence, seed=0)
     rig.object_pose = lambda: (np.array([0.001 * rig.clock, 0.0, 0.0]), Rotation.identity())  # 1 mm a tick
     report = run_sequence(sequence, RunOptions(echo=lambda line: None, frozen=True), rig=rig)
     assert report["status"] == "FAILURE" and "tick limit" in report["reason"]

@@ -35,6 +35,8 @@ from funnels.tree.rig import Rig, build_rig
 from funnels.tree.schema import FunnelSpec
 from funnels.tree.status import NodeState, render_tree
 
+RECORD_SIZE = (320, 240)  # `--record` frames, pixels
+
 
 @dataclass
 class RunOptions:
@@ -121,7 +123,7 @@ def run_sequence(sequence: Sequence, options: RunOptions, rig: Rig | None = None
     wall_start = time.perf_counter()
     own_rig = rig is None
     try:
-        rig = rig or build_rig(sequence.head.scene, options.seed, options.cache_dir, show_progress=options.live)
+        rig = rig or build_rig(sequence, options.seed, options.cache_dir, show_progress=options.live)
     except PlantFault as fault:  # the scene itself failed: the grasp did not hold the cube
         return _failed_before_the_tree(sequence, options, wall_start, f"plant fault while forming the scene: "
                                                                       f"{fault.reason}")
@@ -167,7 +169,7 @@ def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -
     period = 1.0 / control.rate_hz
     status, reason, tick = "RUNNING", "", 0
     view = _View(options, tree_record)
-    slide = _SlideStats(ordered)
+    names_by_id = {info.id: info.name for info, _ in ordered}
     seen_events: dict[int, int] = {}
     try:
         for tick in range(1, control.max_ticks + 1):
@@ -180,10 +182,11 @@ def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -
             states = {info.id: NodeState(b.status.value, b.feedback_message) for info, b in ordered}
             record = _tick_record(tick, tick * period, states, builder, rig, seen_events)
             log.write(record)
-            slide.observe(record)
+            if rig.observe is not None:
+                rig.observe(record, frozenset(names_by_id[k] for k, v in states.items() if v.status == "RUNNING"))
             view.show(tick, states, builder)
             if options.record is not None and rig.frame is not None:
-                frames.append(rig.frame())
+                frames.append(rig.frame(*RECORD_SIZE))
             if root.status != Status.RUNNING:
                 status = root.status.value
                 reason = root.feedback_message or _last_reason(builder)
@@ -207,8 +210,8 @@ def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -
             if not sequence.skills[name].target_from:
                 memory.save(sequence.memory_path(name))
     report = _report(sequence, options, status, reason, tick, tick * period, wall_start, builder, recorded)
-    if slide.forces:
-        report["slide"] = slide.summary()
+    if rig.summary is not None:
+        report.update(rig.summary())
     log.write({"record": "end", "status": status, "reason": reason, "ticks": tick})
     log.close()
     if options.report is not None:
@@ -296,42 +299,6 @@ def _report(sequence: Sequence, options: RunOptions, status: str, reason: str, t
     return {"sequence": sequence.name, "status": status, "reason": reason, "seed": options.seed, "ticks": ticks,
             "sim_time_s": round(sim_time_s, 3), "wall_time_s": round(time.perf_counter() - wall_start, 2),
             "demonstrations_recorded": recorded, "overrides": sequence.overrides, "skills": skills}
-
-
-class _SlideStats:
-    """The report's `slide` section: over the ticks a node named `slide` runs, the wrist's normal force
-    and how far the object went; the target is the force when the slide began (what `press` reached)."""
-
-    def __init__(self, ordered: list) -> None:
-        self.ids = {info.id for info, _ in ordered if info.name == "slide"}
-        self.before: list[float] = []
-        self.forces: list[float] = []
-        self.x: list[float] = []
-        self.contact: list[float] = []
-        self.penetration: list[float] = []
-
-    def observe(self, record: dict[str, Any]) -> None:
-        measure = record.get("measure")
-        if measure is None or "force_n" not in measure:
-            return
-        running = any(n["id"] in self.ids and n["status"] == "RUNNING" for n in record["nodes"])
-        if running:
-            self.forces.append(measure["force_n"])
-            self.x.append(measure["object_x_m"])
-            self.contact.append(measure.get("hand_contact_n", float("nan")))
-            self.penetration.append(measure.get("penetration_m", 0.0))
-        elif not self.forces:
-            self.before = [*self.before[-2:], measure["force_n"]]
-
-    def summary(self) -> dict[str, Any]:
-        target = float(np.mean(self.before)) if self.before else float("nan")
-        forces = np.array(self.forces)
-        return {"distance_m": round(self.x[-1] - self.x[0], 4),
-                "force_n": {"target": round(target, 3), "mean": round(float(forces.mean()), 3),
-                            "min": round(float(forces.min()), 3), "max": round(float(forces.max()), 3)},
-                "ticks": len(self.forces), "contact_lost_ticks": int(sum(c < 0.01 for c in self.contact)),
-                "max_penetration_m": round(max(self.penetration), 5),
-                "force_series_n": [round(f, 3) for f in self.forces]}
 
 
 class _View:

@@ -16,7 +16,7 @@ from typing import Any
 import yaml
 from pydantic import ValidationError
 
-from funnels.tree.names import PlantNames, names_for_scene
+from funnels.task import DEFAULT_TASK, PlantNames, Task, UnknownTask, get_task
 from funnels.tree.schema import (
     NODE_KINDS,
     ConditionSpec,
@@ -49,6 +49,7 @@ class Sequence:
     subtrees: dict[str, Node]
     tree: Node
     names: PlantNames
+    task: Task
     overrides: list[str] = field(default_factory=list)
 
     @property
@@ -107,24 +108,36 @@ class _Errors:
     file: Path
     lines: _Lines
     out: list[str] = field(default_factory=list)
+    overridden: dict[tuple[Any, ...], str] = field(default_factory=dict)  # path → the `--set` that wrote it
 
     def add(self, path: tuple[Any, ...], message: str, line: int | None = None) -> None:
+        """An error where it was made: the `--set` argument that wrote the field, else FILE:LINE."""
+        for key, assignment in self.overridden.items():
+            inside = path[:len(key)] == key
+            created = key[:len(path)] == path and path not in self.lines.lines  # the `--set` made this node
+            if inside or created:
+                self.out.append(f"--set {assignment}: {_dotted(path)}: {message}")
+                return
         self.out.append(f"{self.file}:{line or self.lines.line(path)}: {_dotted(path)}: {message}")
 
     def add_at_value(self, path: tuple[Any, ...], message: str) -> None:
         """For an error about a whole node: the line where the node itself starts."""
         self.add(path, message, self.lines.values.get(path))
 
-    def pydantic(self, error: ValidationError, prefix: tuple[Any, ...] = ()) -> None:
+    def pydantic(self, error: ValidationError, prefix: tuple[Any, ...] = (), extra: str = "unknown field") -> None:
         for item in error.errors():
             loc = list(item["loc"])
             if len(loc) >= 3 and loc[0] == "skills" and loc[2] in SKILL_TAGS:
                 del loc[2]  # the discriminated union's tag is not part of the file's path
             message = item["msg"].removeprefix("Value error, ")
             if item["type"] == "extra_forbidden":
-                message = "unknown field"
+                message = extra
             elif item["type"] == "missing":
                 message = "required field missing"
+            elif item["type"] == "union_tag_not_found":
+                message = f"a skill needs a type: one of {', '.join(SKILL_TAGS)}"
+            elif item["type"] == "union_tag_invalid":
+                message = f"unknown skill type {item['input'].get('type')!r} (one of {', '.join(SKILL_TAGS)})"
             self.add(prefix + tuple(loc), message)
 
 
@@ -146,8 +159,10 @@ def read_yaml(path: Path, text: str | None = None) -> tuple[Any, _Lines]:
     return data, _Lines(root)
 
 
-def apply_override(data: dict[str, Any], assignment: str) -> None:
-    """`--set a.b.0.c=value`: value is read as YAML (numbers, lists, booleans), nothing executed."""
+def apply_override(data: dict[str, Any], assignment: str) -> tuple[Any, ...]:
+    """`--set a.b.0.c=value`: value is read as YAML (numbers, lists, booleans), nothing executed.
+
+    Returns the path it wrote (list indices as ints), so errors there can name the `--set`."""
     if "=" not in assignment:
         raise SequenceError([f"--set {assignment}: expected key=value"])
     key, raw = assignment.split("=", 1)
@@ -159,22 +174,26 @@ def apply_override(data: dict[str, Any], assignment: str) -> None:
     except yaml.YAMLError:
         raise SequenceError([f"--set {assignment}: value is not valid YAML"]) from None
     node: Any = data
+    written: list[Any] = []
     for i, part in enumerate(parts):
         last = i == len(parts) - 1
         if isinstance(node, list):
             if not part.isdigit() or int(part) >= len(node):
                 raise SequenceError([f"--set {key}: {part!r} is not an index of the list at {'.'.join(parts[:i])}"])
+            written.append(int(part))
             if last:
                 node[int(part)] = value
             else:
                 node = node[int(part)]
         elif isinstance(node, dict):
+            written.append(part)
             if last:
                 node[part] = value
             else:
                 node = node.setdefault(part, {})
         else:
             raise SequenceError([f"--set {key}: {'.'.join(parts[:i])} is not a mapping or list"])
+    return tuple(written)
 
 
 def load_sequence(path: str | Path, overrides: list[str] | tuple[str, ...] = (),
@@ -189,7 +208,7 @@ def load_sequence(path: str | Path, overrides: list[str] | tuple[str, ...] = (),
         errors.add((), "a sequence file is a mapping with sequence, scene, control, skills and tree")
         raise SequenceError(errors.out)
     for assignment in overrides:
-        apply_override(data, assignment)
+        errors.overridden[apply_override(data, assignment)] = assignment
     try:
         head = SequenceHead.model_validate(data)
     except ValidationError as error:
@@ -197,8 +216,12 @@ def load_sequence(path: str | Path, overrides: list[str] | tuple[str, ...] = (),
         raise SequenceError(errors.out) from None
     if errors.out:
         raise SequenceError(errors.out)
+    task, scene = _scene_of(head.scene, errors)
+    if task is None:
+        raise SequenceError(errors.out)
+    head = head.model_copy(update={"scene": scene})
 
-    names = names_for_scene(head.scene)
+    names = task.names(scene)
     skills = dict(head.skills)
     subtrees: dict[str, Node] = {}
     resolver = _Resolver(path, errors, skills, subtrees, (*_stack, path.resolve()))
@@ -211,9 +234,29 @@ def load_sequence(path: str | Path, overrides: list[str] | tuple[str, ...] = (),
         raise SequenceError(errors.out)
     assert tree is not None
     _check_names(head, skills, subtrees, tree, names, errors)
+    for where, message in task.check(scene, skills, names):
+        errors.add(where, message)
     if errors.out:
         raise SequenceError(errors.out)
-    return Sequence(path, head, skills, subtrees, tree, names, list(overrides))
+    return Sequence(path, head, skills, subtrees, tree, names, task, list(overrides))
+
+
+def _scene_of(raw: Any, errors: _Errors) -> tuple[Task | None, Any]:
+    """The scene validated by the model of the task it names (the default task when it names none)."""
+    if not isinstance(raw, dict):
+        errors.add_at_value(("scene",), "a scene is a mapping with `task` and that task's fields")
+        return None, None
+    name = raw.get("task", DEFAULT_TASK)
+    try:
+        task = get_task(name) if isinstance(name, str) else get_task(repr(name))
+    except UnknownTask as error:
+        errors.add(("scene", "task"), str(error).replace("\n", " "))
+        return None, None
+    try:
+        return task, task.scene_model.model_validate({"task": name, **raw})
+    except ValidationError as error:
+        errors.pydantic(error, ("scene",), extra=f"not a field of the {name} task's scene")
+        return None, None
 
 
 @dataclass
@@ -314,9 +357,6 @@ def _check_names(head: SequenceHead, skills: dict[str, Any], subtrees: dict[str,
                 errors.add(where + (i,) if isinstance(items, list) else where + (name,),
                            f"unknown actuator {name!r}")
 
-    check_actuators(head.scene.disabled_actuators, ("scene", "disabled_actuators"))
-    if head.scene.initial_actuation:
-        check_actuators(head.scene.initial_actuation, ("scene", "initial_actuation"))
     for name, skill in skills.items():
         where = ("skills", name)
         if isinstance(skill, FunnelSpec):
@@ -338,8 +378,6 @@ def _check_names(head: SequenceHead, skills: dict[str, Any], subtrees: dict[str,
                     errors.add(where + ("target",), f"no target value for {', '.join(missing)}")
             if skill.target_from is not None and not isinstance(skills.get(skill.target_from), FunnelSpec):
                 errors.add(where + ("target_from",), f"{skill.target_from!r} is not a funnel skill")
-            if skill.demo is not None and head.scene.task == "linear":
-                errors.add(where + ("demo",), "a linear scene has no object to demonstrate with: give target")
         elif isinstance(skill, OpenLoopSpec):
             for k, step in enumerate(skill.steps):
                 check_actuators(step.set, where + ("steps", k, "set"))

@@ -7,9 +7,9 @@ Every model forbids unknown keys. Tree nodes are a tagged union keyed by their o
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, create_model, model_validator
 
 
 class Strict(BaseModel):
@@ -19,37 +19,11 @@ class Strict(BaseModel):
 Fraction = Annotated[float, Field(ge=0.0, le=1.0)]
 
 
-class Scene(Strict):
-    """Where the skills run. `cube`: the simulated hand holding a cube; `table`: the hand on a Franka
-    Panda above an object on a table; `linear`: an analytic plant s = J·a (for trying trees)."""
+class SceneBase(Strict):
+    """What every task's scene has. A task's own model adds `task: Literal[<name>]` and its fields
+    (`funnels/task.py`); a field the chosen task does not use is then an unknown field."""
 
-    task: Literal["cube", "linear", "table"] = "cube"
-    object: Literal["low", "mid", "tall"] = Field("mid", description="table task: the object to slide (3, 5, 8 cm)")
-    cube_width_m: float = Field(0.045, ge=0.02, le=0.07, description="cube edge length")
-    palm_inclination_deg: float = Field(0.0, ge=0.0, lt=360.0, description="rotation about the forearm axis")
     disabled_actuators: list[str] = Field(default_factory=list, description="stay vented, ignore commands")
-    cube_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    cube_yaw_deg: float = Field(0.0, ge=-45.0, le=45.0)
-    sensor_noise_std: float = Field(0.0, ge=0.0, le=0.01)
-    grasp: Literal["palm", "pinch"] = Field("palm", description="cube task: on the palm, or off it between "
-                                            "thumb and fingertips")
-    initial_actuation: dict[str, Fraction] | None = Field(None, description="the inflation the grasp is formed "
-                                                          "with (default: the grasp's own)")
-    sensors: list[str] | None = Field(None, description="linear task: sensor names")
-    actuators: list[str] | None = Field(None, description="linear task: actuator names")
-    jacobian: list[list[float]] | None = Field(None, description="linear task: J, one row per sensor")
-    start: list[Fraction] | None = Field(None, description="linear task: initial actuation")
-
-    @model_validator(mode="after")
-    def _linear_is_complete(self) -> Scene:
-        if self.task == "linear":
-            if not (self.sensors and self.actuators and self.jacobian):
-                raise ValueError("a linear scene needs sensors, actuators and jacobian")
-            if len(self.jacobian) != len(self.sensors) or any(len(r) != len(self.actuators) for r in self.jacobian):
-                raise ValueError("jacobian must have one row per sensor and one column per actuator")
-            if self.start is not None and len(self.start) != len(self.actuators):
-                raise ValueError("start must have one value per actuator")
-        return self
 
 
 class Control(Strict):
@@ -205,30 +179,34 @@ for _model in NODE_KINDS.values():
     _model.model_rebuild()
 
 
-class SequenceFile(Strict):
-    """A whole sequence file."""
-
-    sequence: str = Field(min_length=1, description="the sequence's name")
-    scene: Scene = Scene()
-    control: Control = Control()
-    skills: dict[str, Skill] = Field(default_factory=dict)
-    subtrees: dict[str, Node] = Field(default_factory=dict)
-    tree: Node
-
-
 class SequenceHead(Strict):
-    """The file without its tree nodes (the loader parses those itself, one kind at a time)."""
+    """The file without its tree nodes (the loader parses those itself, one kind at a time).
+
+    `scene` is read as a mapping here and validated by the model of the task it names; after
+    loading it holds that model.
+    """
 
     sequence: str = Field(min_length=1)
-    scene: Scene = Scene()
+    scene: Any = Field(default_factory=dict)
     control: Control = Control()
     skills: dict[str, Skill] = Field(default_factory=dict)
     subtrees: dict[str, Any] = Field(default_factory=dict)
     tree: Any
 
 
-def json_schema() -> dict[str, Any]:
-    schema = SequenceFile.model_json_schema()
+def sequence_file_model(scene_models: list[type[BaseModel]]) -> type[BaseModel]:
+    """The whole file as one model, its scene a union of the tasks' scene models (for the schema)."""
+    scene: Any = scene_models[0] if len(scene_models) == 1 else Annotated[Union[tuple(scene_models)],  # noqa: UP007
+                                                                           Field(discriminator="task")]
+    return create_model("SequenceFile", __base__=Strict, __doc__="A whole sequence file.",
+                        sequence=(str, Field(min_length=1, description="the sequence's name")),
+                        scene=(scene, Field(description="where the skills run: `task` names the plant")),
+                        control=(Control, Control()), skills=(dict[str, Skill], Field(default_factory=dict)),
+                        subtrees=(dict[str, Node], Field(default_factory=dict)), tree=(Node, ...))
+
+
+def json_schema(scene_models: list[type[BaseModel]]) -> dict[str, Any]:
+    schema = sequence_file_model(scene_models).model_json_schema()
     schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
     schema["title"] = "funnels sequence file"
     return schema

@@ -1,0 +1,65 @@
+"""The `linear` task: an analytic plant s = J·a, for trying trees without physics.
+
+It has no object, so it takes no demonstrations: its funnels give explicit targets. Registered
+in pyproject.toml like any other task, so it is also the smallest example of one.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from pydantic import Field, model_validator
+
+from funnels.controller import Deformation
+from funnels.deformation import FreeMotionModel, Normaliser
+from funnels.plant import linear_plant
+from funnels.task import PlantNames, Task, fingers_of
+from funnels.tree.rig import Rig
+from funnels.tree.schema import Fraction, SceneBase
+
+
+class LinearScene(SceneBase):
+    """`linear`: an analytic plant s = J·a, reached at once."""
+
+    task: Literal["linear"]
+    sensors: list[str] = Field(min_length=1, description="sensor names")
+    actuators: list[str] = Field(min_length=1, description="actuator names")
+    jacobian: list[list[float]] = Field(description="J, one row per sensor")
+    start: list[Fraction] | None = Field(None, description="initial actuation (default: all 0)")
+
+    @model_validator(mode="after")
+    def _shapes_agree(self) -> LinearScene:
+        if len(self.jacobian) != len(self.sensors) or any(len(r) != len(self.actuators) for r in self.jacobian):
+            raise ValueError("jacobian must have one row per sensor and one column per actuator")
+        if self.start is not None and len(self.start) != len(self.actuators):
+            raise ValueError("start must have one value per actuator")
+        return self
+
+
+class LinearTask(Task):
+    name = "linear"
+    scene_model = LinearScene
+    seed_effect = "nothing: the plant is exact and noiseless"
+
+    def names(self, scene: LinearScene) -> PlantNames:
+        sensors = tuple(scene.sensors)
+        return PlantNames(tuple(scene.actuators), sensors, fingers_of(sensors))
+
+    def check(self, scene: LinearScene, skills: Any, names: PlantNames) -> list[tuple[tuple[Any, ...], str]]:
+        return [(("skills", name, "demo"), "a linear scene has no object to demonstrate with: give target")
+                for name, skill in skills.items() if getattr(skill, "demo", None) is not None]
+
+    def build_rig(self, scene: LinearScene, seed: int, cache_dir: Path | None, show_progress: bool) -> Rig:
+        J = np.array(scene.jacobian, float)
+        start = np.array(scene.start) if scene.start is not None else np.zeros(J.shape[1])
+        plant = linear_plant(J, start=start, actuators=tuple(scene.actuators), sensors=tuple(scene.sensors))
+        for name in scene.disabled_actuators:
+            plant.disable(name)
+        free = FreeMotionModel(plant.actuators, plant.sensors, [], [], np.zeros(len(plant.sensors)), "linear")
+        normaliser = Normaliser(np.minimum(J, 0).sum(1), np.maximum(J, 0).sum(1) + 1e-12)
+        return Rig(plant, Deformation(free, normaliser), "linear", restart=lambda: plant.reset(seed))
+
+
+LINEAR_TASK = LinearTask()

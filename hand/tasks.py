@@ -1,0 +1,217 @@
+"""The simulated hand's tasks, registered in pyproject.toml: `cube` (in-hand) and `table` (sliding).
+
+Each gives the sequence loader its scene model and names, and the executor its rig: the PyBullet
+scene as a Plant, the operator who demonstrates, and what only a simulator can measure. PyBullet is
+imported only when a rig is built, so `funnels validate` never loads physics.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from pydantic import Field
+from scipy.spatial.transform import Rotation
+
+from funnels.controller import Deformation
+from funnels.deformation import Normaliser
+from funnels.task import PlantNames, Task, fingers_of
+from funnels.tree.rig import Rig
+from funnels.tree.schema import Demo, Fraction, SceneBase
+from hand.spec import DEFAULT_HAND
+
+SEED_EFFECT = ("seed 0 is the scene as written; any other seed moves the object's start by up to "
+               "±start_jitter_m in x and y (the palm's axes for the cube, the table's for the table; uniform, "
+               "drawn from the seed) and seeds the sensor noise")
+
+
+class CubeScene(SceneBase):
+    """`cube`: the simulated RBO Hand 3 holding a cube."""
+
+    task: Literal["cube"] = "cube"
+    cube_width_m: float = Field(0.045, ge=0.02, le=0.07, description="cube edge length")
+    palm_inclination_deg: float = Field(0.0, ge=0.0, lt=360.0, description="rotation about the forearm axis")
+    cube_offset_m: tuple[float, float, float] = Field((0.0, 0.0, 0.0), description="the cube's start, moved "
+                                                      "in the palm frame")
+    cube_yaw_deg: float = Field(0.0, ge=-45.0, le=45.0, description="the cube's start, turned about the palm normal")
+    sensor_noise_std: float = Field(0.0, ge=0.0, le=0.01, description="Gaussian noise on every sensor (rad)")
+    start_jitter_m: float = Field(0.001, ge=0.0, le=0.005, description="seeds other than 0 move the start "
+                                  "by up to this much")
+    grasp: Literal["palm", "pinch"] = Field("palm", description="on the palm, or off it between thumb and "
+                                            "fingertips")
+    initial_actuation: dict[str, Fraction] | None = Field(None, description="the inflation the grasp is formed "
+                                                          "with (default: the grasp's own)")
+
+
+class TableScene(SceneBase):
+    """`table`: the hand on a Franka Panda above an object on a table (Sec. V-G)."""
+
+    task: Literal["table"]
+    object: Literal["low", "mid", "tall"] = Field("mid", description="the object to slide (3, 5, 8 cm)")
+    sensor_noise_std: float = Field(0.0, ge=0.0, le=0.01, description="Gaussian noise on every sensor (rad)")
+    start_jitter_m: float = Field(0.002, ge=0.0, le=0.01, description="seeds other than 0 move the object's "
+                                  "start by up to this much")
+
+
+def seeded_offset(seed: int, jitter_m: float) -> np.ndarray:
+    """The start offset (x, y, 0) for a seed: zero for seed 0, else uniform in ±jitter_m."""
+    if seed == 0 or jitter_m == 0.0:
+        return np.zeros(3)
+    rng = np.random.default_rng(seed)
+    return np.array([*rng.uniform(-jitter_m, jitter_m, 2), 0.0])
+
+
+def _hand_names(arm: bool) -> PlantNames:
+    actuators = DEFAULT_HAND.actuators + (("arm.x", "arm.y", "arm.z") if arm else ())
+    return PlantNames(actuators, DEFAULT_HAND.sensors, (*fingers_of(DEFAULT_HAND.sensors), "palm"))
+
+
+def _unknown_actuators(items: Any, where: tuple[Any, ...], names: PlantNames) -> list[tuple[tuple[Any, ...], str]]:
+    keyed = isinstance(items, dict)
+    return [((*where, name if keyed else i), f"unknown actuator {name!r}")
+            for i, name in enumerate(items) if name not in names.actuators]
+
+
+def _demonstrator(sim: Any, body: str):
+    from hand.demonstrator import Demonstration, demonstrate
+
+    def run(demo: Demo) -> list[np.ndarray]:
+        motion = Demonstration(translate_m=demo.translate_m, rotate_deg=demo.rotate_deg, push_n=demo.push_n,
+                               axis=demo.axis, over_s=demo.over_s)
+        return demonstrate(sim, body, motion)
+
+    return run
+
+
+def _pose_of(sim: Any, body: str):
+    def pose() -> tuple[np.ndarray, Rotation]:
+        p = sim.object_pose(body)
+        return p.position_m, p.rotation
+
+    return pose
+
+
+def _normaliser(sim: Any) -> Normaliser:
+    from hand.sensors import nominal_ranges
+
+    ranges = nominal_ranges(sim.spec, sim.model)
+    return Normaliser(-ranges / 2, ranges / 2)
+
+
+class CubeTask(Task):
+    name = "cube"
+    scene_model = CubeScene
+    seed_effect = SEED_EFFECT
+    can_render = True
+
+    def names(self, scene: CubeScene) -> PlantNames:
+        return _hand_names(arm=False)
+
+    def check(self, scene: CubeScene, skills: Any, names: PlantNames) -> list[tuple[tuple[Any, ...], str]]:
+        errors = _unknown_actuators(scene.disabled_actuators, ("scene", "disabled_actuators"), names)
+        if scene.initial_actuation:
+            errors += _unknown_actuators(scene.initial_actuation, ("scene", "initial_actuation"), names)
+        return errors
+
+    def build_rig(self, scene: CubeScene, seed: int, cache_dir: Path | None, show_progress: bool) -> Rig:
+        from hand.render import render_frame
+        from hand.scenes import CUBE, CubeSceneConfig, calibrate_hand
+        from hand.scenes import CubeScene as Simulation
+
+        offset = np.asarray(scene.cube_offset_m) + seeded_offset(seed, scene.start_jitter_m)
+        config = CubeSceneConfig(
+            cube_width_m=scene.cube_width_m, palm_inclination_deg=scene.palm_inclination_deg,
+            disabled_actuators=tuple(scene.disabled_actuators), cube_offset_m=tuple(float(v) for v in offset),
+            cube_yaw_deg=scene.cube_yaw_deg, sensor_noise_std=scene.sensor_noise_std, grasp=scene.grasp,
+            initial_actuation=dict(scene.initial_actuation) if scene.initial_actuation else None)
+        free = calibrate_hand(cache_dir=cache_dir, show_progress=show_progress)
+        sim = Simulation(config, seed=seed)
+        return Rig(sim, Deformation(free, _normaliser(sim)), free.fingerprint, restart=lambda: sim.reset(seed),
+                   demonstrate=_demonstrator(sim, CUBE), object_pose=_pose_of(sim, CUBE),
+                   true_contacts=lambda: sim.contacts(CUBE), frame=lambda w, h: render_frame(sim, w, h))
+
+
+class SlideStats:
+    """The report's `slide` section: over the ticks the skill named `slide` runs, the wrist's normal
+    force and how far the object went; the target is the force when the slide began (what `press` reached)."""
+
+    def __init__(self) -> None:
+        self.before: list[float] = []
+        self.forces: list[float] = []
+        self.x: list[float] = []
+        self.contact: list[float] = []
+        self.penetration: list[float] = []
+
+    def observe(self, record: dict[str, Any], running: frozenset[str]) -> None:
+        measure = record.get("measure")
+        if measure is None:
+            return
+        if "slide" in running:
+            self.forces.append(measure["force_n"])
+            self.x.append(measure["object_x_m"])
+            self.contact.append(measure["hand_contact_n"])
+            self.penetration.append(measure["penetration_m"])
+        elif not self.forces:
+            self.before = [*self.before[-2:], measure["force_n"]]
+
+    def summary(self) -> dict[str, Any]:
+        if not self.forces:
+            return {}
+        target = float(np.mean(self.before)) if self.before else float("nan")
+        forces = np.array(self.forces)
+        return {"slide": {
+            "distance_m": round(self.x[-1] - self.x[0], 4),
+            "force_n": {"target": round(target, 3), "mean": round(float(forces.mean()), 3),
+                        "min": round(float(forces.min()), 3), "max": round(float(forces.max()), 3)},
+            "ticks": len(self.forces),
+            "contact_lost_ticks": int(sum(c < 0.01 for c in self.contact)),
+            "max_penetration_m": round(max(self.penetration), 5),
+            "force_series_n": [round(f, 3) for f in self.forces]}}
+
+
+class TableTask(Task):
+    name = "table"
+    scene_model = TableScene
+    seed_effect = SEED_EFFECT
+    can_render = True
+
+    def names(self, scene: TableScene) -> PlantNames:
+        return _hand_names(arm=True)
+
+    def check(self, scene: TableScene, skills: Any, names: PlantNames) -> list[tuple[tuple[Any, ...], str]]:
+        return _unknown_actuators(scene.disabled_actuators, ("scene", "disabled_actuators"), names)
+
+    def build_rig(self, scene: TableScene, seed: int, cache_dir: Path | None, show_progress: bool) -> Rig:
+        from hand.render import render_world
+        from hand.scenes import calibrate_hand
+        from hand.table import TableScene as Simulation
+
+        free = calibrate_hand(cache_dir=cache_dir, show_progress=show_progress)
+        sim = Simulation(scene.object, seed=seed, sensor_noise_std=scene.sensor_noise_std,
+                         object_offset_m=seeded_offset(seed, scene.start_jitter_m)[:2])
+        for name in scene.disabled_actuators:
+            sim.disable(name)
+        free = dataclasses.replace(free, actuators=tuple(sim.actuators))  # the arm has no free model: ∂f/∂arm = 0
+
+        def measure() -> dict[str, float]:
+            x, y, _ = sim.object_position()
+            touching = sum(v for k, v in sim.contacts("object").items() if k != "palm")
+            return {"force_n": round(sim.normal_force_n(), 4), "object_x_m": round(float(x), 5),
+                    "hand_contact_n": round(touching, 4),
+                    "object_y_m": round(float(y), 5), "penetration_m": round(sim.penetration_into_table_m(), 5)}
+
+        def frame(width: int, height: int) -> np.ndarray:
+            x = float(sim.palm_pose_world()[0][0])
+            return render_world(sim, np.array([x + 0.05, -0.45, 0.25]), np.array([x, -0.02, 0.04]), width, height)
+
+        stats = SlideStats()
+        return Rig(sim, Deformation(free, _normaliser(sim)), free.fingerprint, restart=lambda: sim.reset(seed),
+                   demonstrate=_demonstrator(sim, "object"), object_pose=_pose_of(sim, "object"),
+                   true_contacts=lambda: sim.contacts("object"), measure=measure, frame=frame,
+                   observe=stats.observe, summary=stats.summary)
+
+
+CUBE_TASK = CubeTask()
+TABLE_TASK = TableTask()

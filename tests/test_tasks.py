@@ -1,0 +1,111 @@
+"""The seam between control and plants (issue 12): tasks by entry point, and funnels/ blind to hand/."""
+
+import ast
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from funnels.cli import main
+from funnels.plant import AnalyticPlant, Plant, linear_plant
+from funnels.task import registered_tasks
+from funnels.tree.executor import RunOptions, run_sequence
+from funnels.tree.loader import SequenceError, load_sequence
+
+ROOT = Path(__file__).resolve().parents[1]
+TINY = ROOT / "tests" / "data" / "tiny_task"
+
+
+def _imported_modules(path: Path) -> set[str]:
+    names: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            names |= {alias.name for alias in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names.add(node.module)
+    return names
+
+
+def test_funnels_never_imports_hand_or_pybullet_anywhere_not_even_lazily():
+    offenders = {}
+    for path in sorted((ROOT / "funnels").rglob("*.py")):
+        bad = {m for m in _imported_modules(path) if m.split(".")[0] in ("hand", "pybullet", "pybullet_utils")}
+        if bad:
+            offenders[str(path.relative_to(ROOT))] = bad
+    assert not offenders, offenders
+
+
+def test_importing_funnels_and_validating_a_hand_sequence_loads_no_physics():
+    code = ("import sys; from funnels.tree.loader import load_sequence; "
+            "load_sequence('sequences/cube_reconfiguration.yaml'); print('pybullet' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
+
+
+def test_the_hand_and_linear_tasks_are_registered_by_entry_point():
+    tasks = registered_tasks()
+    assert {"cube", "table", "linear"} <= set(tasks)
+    assert type(tasks["linear"]).__module__.startswith("funnels.")
+    assert all(type(tasks[n]).__module__.startswith("hand.") for n in ("cube", "table"))
+
+
+def _tiny(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PYTHONPATH": str(TINY)}  # a distribution on the path: its entry point registers `pad`
+    return subprocess.run([sys.executable, "-m", "funnels.cli", *args], cwd=cwd, env=env, capture_output=True,
+                          text=True, timeout=120)
+
+
+def test_a_task_installed_from_outside_both_packages_validates_shows_and_runs(tmp_path):
+    sequence = str(TINY / "pad.yaml")
+    assert _tiny("validate", sequence, cwd=tmp_path).returncode == 0
+    shown = _tiny("show", sequence, cwd=tmp_path)
+    assert shown.returncode == 0 and "squeeze" in shown.stdout
+    report = tmp_path / "r.json"
+    run = _tiny("run", sequence, "--no-live", "--frozen", "--report", str(report), cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    result = json.loads(report.read_text())
+    assert result["status"] == "SUCCESS" and result["skills"][0]["final_error"] < 0.01
+    bad = _tiny("validate", sequence, "--set", "scene.cube_width_m=0.03", cwd=tmp_path)
+    assert bad.returncode == 2 and "--set scene.cube_width_m=0.03: scene.cube_width_m" in bad.stderr
+
+
+def test_a_scene_field_the_task_does_not_use_names_the_set_argument(capsys):
+    table = str(ROOT / "sequences" / "table_sliding.yaml")
+    assert main(["validate", table, "--set", "scene.palm_inclination_deg=30"]) == 2
+    err = capsys.readouterr().err
+    assert "--set scene.palm_inclination_deg=30: scene.palm_inclination_deg: not a field of the table task" in err
+    assert "table_sliding.yaml" not in err  # not blamed on a line of the file
+
+
+def test_a_set_error_names_the_set_argument_not_the_files_line():
+    with pytest.raises(SequenceError) as raised:
+        load_sequence(ROOT / "sequences" / "shift.yaml", ["skills.shift.threshold=-1"])
+    assert raised.value.errors[0].startswith("--set skills.shift.threshold=-1: skills.shift.threshold:")
+
+
+def test_record_on_a_task_that_cannot_render_exits_2_and_writes_nothing(tmp_path, capsys):
+    gif = tmp_path / "run.gif"
+    assert main(["run", str(ROOT / "sequences" / "linear_demo.yaml"), "--no-live", "--record", str(gif)]) == 2
+    assert "cannot render" in capsys.readouterr().err and not gif.exists()
+
+
+def test_plants_follow_the_protocol_reset_returns_the_first_reading_and_bounds_are_declared():
+    plant = linear_plant(np.array([[1.0, 2.0]]), start=np.array([0.5, 0.25]))
+    assert isinstance(plant, Plant)
+    plant.command(np.array([1.0, 1.0]))
+    assert plant.reset(seed=3) == pytest.approx([1.0])  # back at the start: 0.5 + 2·0.25
+    low, high = plant.bounds
+    assert low.tolist() == [0.0, 0.0] and high.tolist() == [1.0, 1.0]
+    assert isinstance(AnalyticPlant(("a",), ("s",), lambda a: a), Plant)
+
+
+def test_executor_closes_the_plant_it_built(tmp_path, monkeypatch):
+    closed = []
+    monkeypatch.setattr(AnalyticPlant, "close", lambda self: closed.append(self))
+    sequence = load_sequence(ROOT / "sequences" / "linear_demo.yaml")
+    run_sequence(sequence, RunOptions(echo=lambda line: None, frozen=True))
+    assert len(closed) == 1
