@@ -109,3 +109,17 @@ def test_executor_closes_the_plant_it_built(tmp_path, monkeypatch):
     sequence = load_sequence(ROOT / "sequences" / "linear_demo.yaml")
     run_sequence(sequence, RunOptions(echo=lambda line: None, frozen=True))
     assert len(closed) == 1
+
+
+def test_the_architecture_docs_example_task_is_the_one_the_tests_install():
+    doc = (ROOT / "docs" / "architecture.md").read_text()
+    example = doc.split("## Adding a task", 1)[1].split("```python\n", 1)[1].split("```", 1)[0]
+    source = (TINY / "tiny_task.py").read_text()
+    assert example.strip() == source.split('"""', 2)[2].strip()
+
+
+def test_every_scene_field_of_every_task_is_documented():
+    doc = (ROOT / "docs" / "sequences.md").read_text()
+    missing = [f"{name}.{field}" for name, task in registered_tasks().items()
+               for field in task.scene_model.model_fields if field != "task" and f"`{field}`" not in doc]
+    assert not missing, missing
