@@ -8,6 +8,7 @@ module knows nothing of how a plant is simulated (or built).
 from __future__ import annotations
 
 import os
+import sys
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
@@ -17,10 +18,15 @@ from rich.progress import Progress
 from funnels.deformation import FreeGroup, FreeMotionModel, fit_free_model
 
 Sampler = Callable[[FreeGroup], Iterable[tuple[np.ndarray, np.ndarray]]]
+Samples = dict[FreeGroup, tuple[np.ndarray, np.ndarray]]
 
 
 def default_cache_dir() -> Path:
     return Path(os.environ.get("FUNNELS_CACHE", Path.home() / ".cache" / "funnels"))
+
+
+def sample_total(groups: list[FreeGroup], sample_count: Callable[[FreeGroup], int]) -> int:
+    return sum(sample_count(g) for g in groups)
 
 
 def cache_path(cache_dir: Path, fingerprint: str) -> Path:
@@ -29,14 +35,22 @@ def cache_path(cache_dir: Path, fingerprint: str) -> Path:
 
 def calibrate(actuators: tuple[str, ...], sensors: tuple[str, ...], groups: list[FreeGroup], sample: Sampler,
               sample_count: Callable[[FreeGroup], int], fingerprint: str, cache_dir: Path | None = None,
-              show_progress: bool = True) -> tuple[FreeMotionModel, dict[FreeGroup, tuple[np.ndarray, np.ndarray]]]:
+              show_progress: bool = True, hidden: tuple[int, ...] = (5, 3),
+              say: Callable[[str], None] | None = None) -> tuple[FreeMotionModel, Samples]:
     """The free-motion model for this plant: from the cache, or sampled and fitted (then cached).
 
-    Returns the model and the samples it was fitted on (empty when it came from the cache).
+    Returns the model and the samples it was fitted on (empty when it came from the cache). `say`
+    (default: stderr) is told why a calibration runs: no cache, or only stale ones.
     """
-    path = cache_path(cache_dir or default_cache_dir(), fingerprint)
+    folder = cache_dir or default_cache_dir()
+    path = cache_path(folder, fingerprint)
     if path.exists():
         return FreeMotionModel.load(path, fingerprint=fingerprint), {}
+    stale = sorted(p.name for p in folder.glob("free-motion-*.npz")) if folder.exists() else []
+    (say or (lambda line: print(line, file=sys.stderr, flush=True)))(
+        f"calibrating the free-motion model ({sample_total(groups, sample_count)} free poses): "
+        + (f"the {len(stale)} cached model(s) in {folder} were made for another hand or code" if stale
+           else f"none cached in {folder}"))
     samples: dict[FreeGroup, tuple[np.ndarray, np.ndarray]] = {}
     with Progress(disable=not show_progress, transient=True) as progress:
         task = progress.add_task("calibrating free motion", total=sum(sample_count(g) for g in groups))
@@ -46,6 +60,6 @@ def calibrate(actuators: tuple[str, ...], sensors: tuple[str, ...], groups: list
                 rows.append(pair)
                 progress.advance(task)
             samples[group] = (np.array([a for a, _ in rows]), np.array([s for _, s in rows]))
-    model = fit_free_model(actuators, sensors, groups, samples, fingerprint)
+    model = fit_free_model(actuators, sensors, groups, samples, fingerprint, hidden)
     model.save(path)
     return model, samples

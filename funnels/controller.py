@@ -4,12 +4,18 @@ Each `tick()` is one control period: it reads the plant, decides, commands the n
 returns. The caller lets the plant advance; nothing here steps a simulation, so the same loop runs
 on the simulator, an analytic plant or a real hand.
 
-    entry check ─▶ choose Jacobian ─▶ (probe, 2n+1 ticks) ─▶ step a ← a − α·Jᵀe ─▶ ...
-                         ▲                                         │ ‖e‖ did not fall
-                         └── nearest stored one not yet tried, else probe a new one
+    entry check ─▶ choose Jacobian ─▶ (probe: explore, settle, return, settle) ─▶ step a ← a − α·Jᵀe ─▶ ...
+                         ▲                                                             │ ‖e‖ did not fall
+                         └── the nearest stored one within `reuse_radius`, else probe a new one
+
+The paper's rule, with two guards: a stored Jacobian is reused only near where it was measured
+(its (s, Δs) key within `reuse_radius`), and one that was reused and never lowered the error is
+followed by a probe, not by another stored one. So a memory full of stale Jacobians costs one
+wasted choice, not the whole budget. Every Jacobian probed or Broyden-updated is kept.
 
 SUCCESS when ‖e‖ < threshold; FAILURE when the entry condition fails, after `max_jacobians`
-distinct Jacobians without success, after `max_ticks`, or on a plant fault, always with a reason.
+Jacobians used in this execution without success, after `max_ticks`, on non-finite readings or
+actuation, or on a plant fault, always with a reason.
 """
 
 from __future__ import annotations
@@ -20,8 +26,8 @@ from enum import Enum
 
 import numpy as np
 
-from funnels.deformation import FreeMotionModel, Normaliser
-from funnels.jacobian import BroydenUpdate, ProbeRun, deformation_jacobian
+from funnels.deformation import AnalyticFreeModel, FreeMotionModel, Normaliser
+from funnels.jacobian import BroydenUpdate, ProbeRun, Settling, deformation_jacobian
 from funnels.memory import FunnelMemory
 from funnels.plant import Plant, PlantFault
 
@@ -49,6 +55,8 @@ class FunnelSkill:
     patience: int | None = None  # ticks without progress before another Jacobian; default 1, tracking 5
     broyden: bool = False  # refine the Jacobian after every step with Broyden's secant update
     target_is_change: bool = False  # `target` is a change of Δs, added to the Δs the controller starts from
+    settling: Settling = field(default_factory=Settling)  # when a probe's readings count as settled
+    reuse_radius: float = 0.5  # a stored Jacobian is reused only this near (normalised (s, Δs) key distance)
 
     @property
     def ticks_without_progress(self) -> int:
@@ -66,11 +74,18 @@ def buss_step(J: np.ndarray, e: np.ndarray) -> np.ndarray:
     return -(float(e @ Jg) / denominator) * g
 
 
+def limit_step(da: np.ndarray, max_step: float) -> np.ndarray:
+    """Scales the whole step so no actuator moves more than `max_step`: it keeps the direction of
+    Jᵀe that Buss's α was computed for (clipping each component would turn it)."""
+    largest = float(np.max(np.abs(da))) if da.size else 0.0
+    return da * (max_step / largest) if largest > max_step else da
+
+
 @dataclass
 class Deformation:
     """Δs and its normalisation for one plant: the free-motion model and the normaliser."""
 
-    free: FreeMotionModel
+    free: FreeMotionModel | AnalyticFreeModel
     normaliser: Normaliser
 
     def state(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
@@ -103,6 +118,8 @@ class FunnelController:
     error: float = field(default=float("nan"), init=False)
     jacobians_probed: int = field(default=0, init=False)
     jacobians_reused: int = field(default=0, init=False)
+    jacobians_updated: int = field(default=0, init=False)  # Broyden updates stored back
+    probe_ticks: int = field(default=0, init=False)
     events: list[Event] = field(default_factory=list, init=False)
     errors: list[float] = field(default_factory=list, init=False)
 
@@ -127,6 +144,9 @@ class FunnelController:
         self._probe: ProbeRun | None = None
         self._stalled = 0
         self._last_step: tuple[np.ndarray, np.ndarray] | None = None
+        self._reused_current = False
+        self._error_at_choice = float("inf")
+        self._best_error = float("inf")
 
     # ------------------------------------------------------------------ public
     @property
@@ -160,10 +180,14 @@ class FunnelController:
     def _tick(self) -> None:
         self.ticks += 1
         s, a = self.plant.read(), self.plant.actuation()
+        if not (np.all(np.isfinite(s)) and np.all(np.isfinite(a))):
+            self.fail(f"non-finite {'readings' if not np.all(np.isfinite(s)) else 'actuation'} from the plant")
+            return
         ds = self.deformation.state(s, a)
         e = self.deformation.normaliser.difference(ds)[self._dims] - self._target_n
         self.error = float(np.linalg.norm(e))
         self.errors.append(self.error)
+        self._best_error = min(self._best_error, self.error)
         if self._phase == "entry":
             reason = self.entry()
             if reason:
@@ -178,11 +202,12 @@ class FunnelController:
         if self._phase == "probe":
             assert self._probe is not None
             command = self._probe.tick(s, a)
+            self.probe_ticks += 1
             if not self._probe.done:
                 self.plant.command(command)
                 return
             self._finish_probe(s, ds, a)
-        self._refine(ds, a)
+        self._refine(s, ds, a)
         if self._done(e):
             return
         if self.ticks >= self.skill.max_ticks and not self.skill.track:
@@ -210,8 +235,21 @@ class FunnelController:
             return True
         return False
 
+    def _stored_candidate(self, s: np.ndarray, ds: np.ndarray) -> int | None:
+        """The nearest stored Jacobian not yet tried, if it was measured near here; None: probe.
+
+        After a reused Jacobian that never lowered the error below where it was chosen, probe:
+        the memory's nearest answer was wrong here, and the next nearest is farther still.
+        """
+        if self._reused_current and self._best_error >= self._error_at_choice:
+            return None
+        found = self.memory.nearest(s, ds, exclude=self._tried)
+        if found is None or self.memory.distance(found, s, ds) > self.skill.reuse_radius:
+            return None
+        return found
+
     def _choose_jacobian(self, s: np.ndarray, ds: np.ndarray, a: np.ndarray) -> None:
-        """The nearest stored Jacobian not yet tried in this run, else a new probe."""
+        """The nearest stored Jacobian within reach, else a new probe; the budget counts this execution's."""
         if self._used >= self.skill.max_jacobians:
             self.fail(f"no progress after {self._used} Jacobians (error {self.error:.4f}, "
                       f"threshold {self.skill.threshold})")
@@ -219,26 +257,34 @@ class FunnelController:
         self._used += 1
         self._previous_error = None
         self._stalled = 0
-        found = self.memory.nearest(s, ds, exclude=self._tried)
+        found = self._stored_candidate(s, ds)
+        self._error_at_choice, self._best_error = self.error, self.error
+        self._reused_current = found is not None
         if found is not None:
             self._tried.add(found)
             self._jacobian_id, self._J = found, self.memory.J[found]
             self.jacobians_reused += 1
-            self.events.append(Event(self.ticks, "reused", found))
+            self.events.append(Event(self.ticks, "reused", found,
+                                     f"key distance {self.memory.distance(found, s, ds):.3f}"))
             self._phase = "step"
             self._step(a, ds, self.deformation.normaliser.difference(ds)[self._dims] - self._target_n)
             return
-        self._probe = ProbeRun(a, self._cols, self.skill.probe_amplitude)
+        self._probe = ProbeRun(a, self._cols, self.skill.probe_amplitude, self.deformation.normaliser.span,
+                               self.skill.settling)
         detail = f"{len(self._cols)} actuators ±{abs(self.skill.probe_amplitude)}"
         self.events.append(Event(self.ticks, "probe", None, detail))
         self._phase = "probe"
         self.plant.command(self._probe.tick(s, a))
+        self.probe_ticks += 1
 
     def _finish_probe(self, s: np.ndarray, ds: np.ndarray, a: np.ndarray) -> None:
         assert self._probe is not None
         probe = self._probe
         J = deformation_jacobian(probe.ds_da, self.deformation.free.jacobian(probe.base), probe.columns,
                                  probe.moved, len(self.plant.actuators))
+        if not np.all(np.isfinite(J)):
+            self.fail("the probe gave a non-finite Jacobian; nothing stored")
+            return
         self._jacobian_id = self.memory.add(s, ds, J, self.skill.name)
         self._tried.add(self._jacobian_id)
         self._J = J
@@ -247,13 +293,21 @@ class FunnelController:
         self._phase = "step"
         self._previous_error = None
 
-    def _refine(self, ds: np.ndarray, a: np.ndarray) -> None:
-        """Broyden: the step just taken says how Δs really answered; fold that into J (raw units)."""
+    def _refine(self, s: np.ndarray, ds: np.ndarray, a: np.ndarray) -> None:
+        """Broyden: the step just taken says how Δs really answered; fold that into J (raw units),
+        and keep the updated J in the memory at the state it now describes (the paper keeps every
+        computed or updated Jacobian)."""
         if not self.skill.broyden or self._last_step is None or self._J is None:
             return
         a_before, ds_before = self._last_step
         self._last_step = None
-        self._J = BroydenUpdate().update(self._J, a - a_before, ds - ds_before)
+        updated = BroydenUpdate().update(self._J, a - a_before, ds - ds_before)
+        if updated is self._J or not np.all(np.isfinite(updated)):
+            return
+        self._J = updated
+        self._jacobian_id = self.memory.add(s, ds, updated, self.skill.name)
+        self._tried.add(self._jacobian_id)
+        self.jacobians_updated += 1
 
     def _step(self, a: np.ndarray, ds: np.ndarray, e: np.ndarray) -> None:
         """a ← a − α·Jᵀe on the skill's actuators; (a, Δs) are this tick's, already read."""
@@ -261,7 +315,10 @@ class FunnelController:
         if self.skill.broyden:
             self._last_step = (a.copy(), ds.copy())
         J = self.deformation.normaliser.difference(self._J)[np.ix_(self._dims, self._cols)]
-        da = np.clip(buss_step(J, e), -self._max_step, self._max_step)
+        da = limit_step(buss_step(J, e), self._max_step)
+        if not np.all(np.isfinite(da)):
+            self.fail("non-finite step from the Jacobian; nothing commanded")
+            return
         new = a.copy()
         new[self._cols] = np.clip(a[self._cols] + da, 0.0, 1.0)
         self.plant.command(new)

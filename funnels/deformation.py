@@ -10,6 +10,7 @@ analytic too.
 from __future__ import annotations
 
 import itertools
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -212,6 +213,26 @@ class FreeMotionModel:
                        data["constants"], model_print)
         except KeyError as missing:
             raise ModelFileError(f"{path}: free-motion model lacks {missing}") from None
+
+
+@dataclass
+class AnalyticFreeModel:
+    """f_free given as functions (an analytic plant's): the same interface as FreeMotionModel."""
+
+    actuators: tuple[str, ...]
+    sensors: tuple[str, ...]
+    f: Callable[[np.ndarray], np.ndarray]
+    df: Callable[[np.ndarray], np.ndarray]
+    fingerprint: str = "analytic"
+
+    def predict(self, a: np.ndarray) -> np.ndarray:
+        return np.asarray(self.f(a), float)
+
+    def jacobian(self, a: np.ndarray) -> np.ndarray:
+        return np.asarray(self.df(a), float)
+
+    def deformation(self, s: np.ndarray, a: np.ndarray) -> np.ndarray:
+        return s - self.predict(a)
 
 
 def fit_free_model(actuators: tuple[str, ...], sensors: tuple[str, ...], groups: list[FreeGroup],

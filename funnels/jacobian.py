@@ -1,14 +1,21 @@
 """Deformation Jacobians from explore-and-return probes (Sec. IV-A of the paper).
 
-For each chosen actuator: read s¹, command a + Δa, let one control period pass, read s², return
-to a, let one period pass, read s³; the column is (2s² − s¹ − s³)/(2Δa). The symmetric form
+For each chosen actuator: read s¹, command a + Δa, wait until the readings settle, read s², return
+to a, wait until they settle, read s³; the column is (2s² − s¹ − s³)/(2Δa). The symmetric form
 cancels a drift that is linear in time. From that ∂s/∂a the free model's own ∂f/∂a is subtracted
 (it is non-zero only on the actuator's own sensor rows), giving the Jacobian of Δs. Rows cover
 every sensor, so a Jacobian probed for one skill serves another.
 
+Waiting matters: a plant read one control period after a step shows a transient, not its
+response (a first-order lag of τ = 0.3 s makes 49 % of its change in a 0.2 s period, and the
+formula then gives a Jacobian 60 % too small). So each reading is taken once the change over the
+last period is under `settle_tolerance` of the change since the command (or under `floor`, for a
+channel that does not move), or after `max_periods`. Before the first column the probe also lets
+the plant come to rest at the base actuation.
+
 A probe is tick-driven like everything the tree runs: `ProbeRun.tick(s, a_now)` is called once a
 control period and returns the actuation to command next; the caller lets the plant advance.
-s³ of one actuator is s¹ of the next, so n actuators take 2n + 1 ticks.
+s³ of one actuator is s¹ of the next.
 """
 
 from __future__ import annotations
@@ -43,20 +50,44 @@ def probe_column(s1: np.ndarray, s2: np.ndarray, s3: np.ndarray, delta_a: float)
     return (2.0 * s2 - s1 - s3) / (2.0 * delta_a)
 
 
+@dataclass(frozen=True)
+class Settling:
+    """When a probe's reading counts as settled; readings are compared in normalised units."""
+
+    tolerance: float = 0.02  # change over the last period, relative to the change since the command
+    floor: float = 1e-4  # or absolute (normalised): a channel that does not move is settled at once
+    max_periods: int = 8  # read anyway after this many periods (noise, creep)
+
+    def settled(self, periods: int, previous: np.ndarray, now: np.ndarray, reference: np.ndarray) -> bool:
+        if periods >= self.max_periods:
+            return True
+        change = float(np.linalg.norm(now - previous))
+        if change <= self.floor:
+            return True
+        return periods >= 2 and change <= self.tolerance * float(np.linalg.norm(now - reference))
+
+
 @dataclass
 class ProbeRun:
     """Explore-and-return over `columns` (actuator indices); yields ∂s/∂a in the units of s given.
 
-    A column whose actuator did not move (disabled, or already at a bound in both directions) is
-    zero: the plant reports the actuation it really holds, and that is what Δa is measured from.
+    `scale` is the sensors' span (readings are compared as s/scale when judging settling). A column
+    whose actuator did not move (disabled, or already at a bound in both directions) is zero: the
+    plant reports the actuation it really holds, and that is what Δa is measured from.
     """
 
     base: np.ndarray
     columns: list[int]
     amplitude: float
+    scale: np.ndarray | float = 1.0
+    settling: Settling = field(default_factory=Settling)
     ds_da: np.ndarray = field(init=False)
+    ticks: int = field(default=0, init=False)  # control periods this probe has taken
     _k: int = field(default=0, init=False)
-    _phase: int = field(default=0, init=False)  # 0: read s¹ and explore; 1: read s², return; 2: read s³
+    _phase: str = field(default="rest", init=False)  # rest → explore → back → (next column) explore ...
+    _periods: int = field(default=0, init=False)
+    _previous: np.ndarray | None = field(default=None, init=False)
+    _reference: np.ndarray | None = field(default=None, init=False)
     _s1: np.ndarray | None = field(default=None, init=False)
     _s2: np.ndarray | None = field(default=None, init=False)
     _delta: float = field(default=0.0, init=False)
@@ -74,33 +105,42 @@ class ProbeRun:
         """One control period: takes the reading, returns the actuation to command."""
         if self.done:
             return self.base
-        i = self.columns[self._k]
-        if self._phase == 0:
-            self._s1 = s.copy()
-            # the amplitude's sign is the first direction explored; turn back at a bound
-            step = self.amplitude if 0.0 <= self.base[i] + self.amplitude <= 1.0 else -self.amplitude
-            explore = self.base.copy()
-            explore[i] = np.clip(self.base[i] + step, 0.0, 1.0)
-            self._delta = explore[i] - self.base[i]
-            self._phase = 1
-            return explore
-        if self._phase == 1:
+        self.ticks += 1
+        x = s / self.scale
+        if self._previous is None:  # the probe's first tick: the plant starts coming to rest at the base
+            self._previous = self._reference = x
+            self._periods = 0
+            return self.base
+        self._periods += 1
+        if not self.settling.settled(self._periods, self._previous, x, self._reference):
+            self._previous = x
+            return self.base if self._phase != "explore" else self._explore_command()
+        if self._phase == "explore":  # s² read: return to the base
             self._s2 = s.copy()
-            self._delta = float(a_now[i] - self.base[i])  # what the plant really holds
-            self._phase = 2
-            return self.base
-        assert self._s1 is not None and self._s2 is not None
-        if abs(self._delta) < 1e-12:
-            column = np.zeros_like(s)
-        else:
-            column = probe_column(self._s1, self._s2, s, self._delta)
-        self._cols.append(column)
-        self._k += 1
-        self._phase = 0
-        if self.done:
-            self.ds_da = np.array(self._cols).T
-            return self.base
-        return self.tick(s, a_now)  # s³ of this column is s¹ of the next
+            self._delta = float(a_now[self.columns[self._k]] - self.base[self.columns[self._k]])
+            return self._wait("back", x, self.base)
+        if self._phase == "back":  # s³ read: this column is done
+            assert self._s1 is not None and self._s2 is not None
+            self._cols.append(np.zeros_like(s) if abs(self._delta) < 1e-12
+                              else probe_column(self._s1, self._s2, s, self._delta))
+            self._k += 1
+            if self.done:
+                self.ds_da = np.array(self._cols).T
+                return self.base
+        self._s1 = s.copy()  # at rest: s¹ of the next column (s³ of the last one)
+        return self._wait("explore", x, self._explore_command())
+
+    def _wait(self, phase: str, x: np.ndarray, command: np.ndarray) -> np.ndarray:
+        self._phase, self._periods, self._previous, self._reference = phase, 0, x, x
+        return command
+
+    def _explore_command(self) -> np.ndarray:
+        """The amplitude's sign is the first direction explored; it turns back at a bound."""
+        i = self.columns[self._k]
+        step = self.amplitude if 0.0 <= self.base[i] + self.amplitude <= 1.0 else -self.amplitude
+        explore = self.base.copy()
+        explore[i] = np.clip(self.base[i] + step, 0.0, 1.0)
+        return explore
 
     @property
     def moved(self) -> np.ndarray:

@@ -55,12 +55,19 @@ class FunnelMemory:
         return np.hstack([self.normaliser.absolute(s), self.normaliser.difference(ds)])
 
     def add(self, s: np.ndarray, ds: np.ndarray, J: np.ndarray, skill: str = "") -> int:
+        """Stores one tuple; a non-finite one is refused (it would poison every later lookup and the file)."""
+        if not (np.all(np.isfinite(s)) and np.all(np.isfinite(ds)) and np.all(np.isfinite(J))):
+            raise ValueError("a funnel memory stores only finite (s, Δs, J)")
         self.s = np.vstack([self.s, s[None]])
         self.ds = np.vstack([self.ds, ds[None]])
         self.J = np.concatenate([self.J, J[None]])
         self.skill.append(skill)
         self._keys = None  # the index is built again at the next lookup
         return len(self) - 1
+
+    def distance(self, i: int, s: np.ndarray, ds: np.ndarray) -> float:
+        """How far tuple i's key lies from (s, Δs), in the normalised units of the lookup."""
+        return float(np.linalg.norm(self.key(self.s[i], self.ds[i]) - self.key(s, ds)))
 
     def nearest(self, s: np.ndarray, ds: np.ndarray, exclude: set[int] | frozenset[int] = frozenset()) -> int | None:
         """Index of the stored tuple nearest to (s, Δs), skipping `exclude`; None if none is left."""

@@ -48,16 +48,22 @@ class Plant(Protocol):
 class AnalyticPlant:
     """s = g(a) with a user-given smooth map g, reached instantly (a quasi-static plant).
 
-    `free` is the free-motion part f(a) (what the plant reads with no contact); `g` is the full
-    response. The deformation a controller sees is then g(a) − f(a). Actuators can be disabled:
-    they then stay at 0 and ignore commands, like a deflated chamber.
+    `free` is the free-motion part f(a) (what the plant would read with nothing touching it) and
+    `free_jacobian` its ∂f/∂a; `g` is the full response. The deformation a controller sees is then
+    g(a) − f(a), and `free_model()` gives the controller that f exactly. Actuators can be
+    disabled: they then stay at 0 and ignore commands, like a deflated chamber.
     """
 
     def __init__(self, actuators: tuple[str, ...], sensors: tuple[str, ...],
-                 g: Callable[[np.ndarray], np.ndarray], start: np.ndarray | None = None):
+                 g: Callable[[np.ndarray], np.ndarray], start: np.ndarray | None = None,
+                 free: Callable[[np.ndarray], np.ndarray] | None = None,
+                 free_jacobian: Callable[[np.ndarray], np.ndarray] | None = None):
+        if (free is None) != (free_jacobian is None):
+            raise ValueError("give free and free_jacobian together")
         self.actuators = tuple(actuators)
         self.sensors = tuple(sensors)
         self._g = g
+        self._free, self._free_jacobian = free, free_jacobian
         self._start = np.zeros(len(actuators)) if start is None else np.asarray(start, float).copy()
         self._enabled = np.ones(len(actuators), bool)
         self._a = self._start.copy()
@@ -80,7 +86,20 @@ class AnalyticPlant:
         self._a = np.where(self._enabled, a, 0.0)
 
     def read(self) -> np.ndarray:
-        return np.asarray(self._g(self._a), float)
+        return self.response(self._a)
+
+    def response(self, a: np.ndarray) -> np.ndarray:
+        """What the plant reads once settled at actuation a."""
+        return np.asarray(self._g(a), float)
+
+    def free_model(self):
+        """The exact f_free of this plant, as the controller's free-motion model (zero if none was given)."""
+        from funnels.deformation import AnalyticFreeModel
+
+        n_s, n_a = len(self.sensors), len(self.actuators)
+        f = self._free or (lambda a: np.zeros(n_s))
+        df = self._free_jacobian or (lambda a: np.zeros((n_s, n_a)))
+        return AnalyticFreeModel(self.actuators, self.sensors, f, df)
 
     def advance(self, seconds: float) -> None:
         self.time_s += seconds
@@ -102,3 +121,45 @@ def linear_plant(J: np.ndarray, offset: np.ndarray | None = None, start: np.ndar
     n_s, n_a = J.shape
     return AnalyticPlant(actuators or tuple(f"a{i}" for i in range(n_a)), sensors or tuple(f"s{i}" for i in range(n_s)),
                          lambda a: b + J @ a, start)
+
+
+class FirstOrderLag:
+    """A wrapper that makes an analytic plant slow: its actuation x follows the command through a
+    first-order lag of `tau_s`, integrated exactly, and it reads g(x).
+
+    `wrong_way` > 0 makes the response non-minimum phase: right after a step the reading first
+    moves against its settled change, by `wrong_way` times the change still to come.
+    """
+
+    def __init__(self, plant: AnalyticPlant, tau_s: float, wrong_way: float = 0.0):
+        self.plant, self.tau_s, self.wrong_way = plant, tau_s, wrong_way
+        self.actuators, self.sensors = plant.actuators, plant.sensors
+        self._x = plant.actuation()
+
+    @property
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.plant.bounds
+
+    def reset(self, seed: int | None = None) -> np.ndarray:
+        self.plant.reset(seed)
+        self._x = self.plant.actuation()
+        return self.read()
+
+    def actuation(self) -> np.ndarray:
+        return self.plant.actuation()
+
+    def command(self, actuation: np.ndarray) -> None:
+        self.plant.command(actuation)
+
+    def read(self) -> np.ndarray:
+        now, settled = self.plant.response(self._x), self.plant.response(self.plant.actuation())
+        return now - self.wrong_way * (settled - now)
+
+    def advance(self, seconds: float) -> None:
+        a = self.plant.actuation()
+        decay = np.exp(-seconds / self.tau_s) if self.tau_s > 0 else 0.0
+        self._x = a + (self._x - a) * decay
+        self.plant.advance(seconds)
+
+    def close(self) -> None:
+        self.plant.close()

@@ -7,6 +7,7 @@ held in place (gravity off) while the hand inflates to the initial actuation, th
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -151,6 +152,24 @@ class CubeScene(HandSimulation):
                 raise PlantFault(f"object lost: the cube is {distance * 100:.0f} cm from where the grasp held it")
 
 
+FREE_LEVELS = {1: 17, 2: 9}  # per number of actuators in a group: 17 levels, or a 9×9 grid
+FREE_SETTLE_S = 0.6  # each grid point is read after this long at its actuation
+FREE_MLP_HIDDEN = (5, 3)  # the paper's free-motion network
+FREE_MOTION_SOURCES = ("spec.py", "model.py", "pneumatics.py", "sensors.py", "simulation.py", "bullet.py",
+                       "scenes.py")  # the code free motion depends on: a change re-makes the calibration
+
+
+def calibration_fingerprint(spec: HandSpec) -> str:
+    """What shapes the free-motion model: the hand's numbers, the code that simulates free motion,
+    the grid, the settle time and the network's size. A cache under another fingerprint is stale."""
+    digest = hashlib.sha256()
+    for name in FREE_MOTION_SOURCES:
+        digest.update((Path(__file__).parent / name).read_bytes())
+    levels = "-".join(str(v) for v in FREE_LEVELS.values())
+    hidden = "x".join(str(h) for h in FREE_MLP_HIDDEN)
+    return f"{spec.fingerprint()}-{digest.hexdigest()[:12]}-l{levels}-s{FREE_SETTLE_S:g}-h{hidden}"
+
+
 def free_groups(spec: HandSpec) -> list[FreeGroup]:
     """Which actuators move which sensors with nothing touching the hand (the paper's per-actuator models)."""
     groups = [FreeGroup((f"{f.name}.proximal", f"{f.name}.distal"),
@@ -169,7 +188,7 @@ def grid_points(n_actuators: int, levels: int) -> list[tuple[float, ...]]:
 
 
 def free_motion_samples(spec: HandSpec, actuators: tuple[str, ...], points: list[tuple[float, ...]],
-                        settle_s: float = 0.6) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+                        settle_s: float = FREE_SETTLE_S) -> Iterator[tuple[np.ndarray, np.ndarray]]:
     """(actuation, sensors) pairs of the hand with no object, one per point, the rest vented.
 
     Gravity is on and the palm up: the free model is what the hand reads with nothing touching it.
@@ -187,9 +206,6 @@ def free_motion_samples(spec: HandSpec, actuators: tuple[str, ...], points: list
         sim.close()
 
 
-FREE_LEVELS = {1: 17, 2: 9}  # per number of actuators in a group: 17 levels, or a 9×9 grid
-
-
 def calibrate_hand(spec: HandSpec = DEFAULT_HAND, cache_dir: Path | None = None,
                    show_progress: bool = True) -> FreeMotionModel:
     """The hand's free-motion model: a 9×9 grid per finger, 17 levels per single actuator; cached."""
@@ -199,8 +215,7 @@ def calibrate_hand(spec: HandSpec = DEFAULT_HAND, cache_dir: Path | None = None,
         n = len(group.actuators)
         return free_motion_samples(spec, group.actuators, grid_points(n, FREE_LEVELS[n]))
 
-    levels = "-".join(str(v) for v in FREE_LEVELS.values())
     model, _ = calibrate(spec.actuators, spec.sensors, groups, sample,
                          lambda g: FREE_LEVELS[len(g.actuators)] ** len(g.actuators),
-                         f"{spec.fingerprint()}-l{levels}", cache_dir, show_progress)
+                         calibration_fingerprint(spec), cache_dir, show_progress, hidden=FREE_MLP_HIDDEN)
     return model

@@ -96,7 +96,7 @@ def test_error_falls_monotonically_on_a_linear_plant_with_buss_step():
                         max_step=1.0)
     controller, _ = run(plant, skill)
     assert controller.status is Status.SUCCESS and controller.jacobians_probed == 1
-    stepping = controller.errors[2 * 3 + 1 - 1:]  # after the 7 ticks of the probe
+    stepping = controller.errors[controller.probe_ticks:]  # after the probe
     assert np.all(np.diff(stepping) < 0)
 
 
@@ -146,7 +146,7 @@ class FlippingPlant(AnalyticPlant):
 
 
 def test_jacobian_changing_sign_half_way_triggers_a_new_probe_and_still_converges():
-    plant = FlippingPlant(flip_s=1.4)
+    plant = FlippingPlant(flip_s=2.4)  # after the 9-tick probe (1.8 s), while it steps
     skill = FunnelSkill("sign", ("s0", "s1"), ("a0", "a1"), np.array([0.2, 0.2]), threshold=0.01)
     controller, _ = run(plant, skill)
     assert plant.flipped is not None
@@ -292,3 +292,167 @@ def test_normaliser_from_data_spans_the_data_and_widens_a_channel_that_did_not_m
     np.testing.assert_allclose(normaliser.hi, [2.0, 1.25, 7.0])
     np.testing.assert_allclose(normaliser.absolute(np.array([1.0, 1.0, 6.0])), [0.5, 0.5, 0.5])
     np.testing.assert_allclose(normaliser.difference(np.array([1.0, 0.5, 1.0])), [0.5, 1.0, 0.5])
+
+
+# ------------------------------------------------------------------ control v2 (issue 13)
+def _probe_lagged(J: np.ndarray, tau_s: float, wrong_way: float = 0.0) -> np.ndarray:
+    from funnels.plant import FirstOrderLag
+
+    plant = FirstOrderLag(linear_plant(J, start=np.full(J.shape[1], 0.5)), tau_s, wrong_way)
+    p = probe(plant, list(range(J.shape[1])), amplitude=0.04)
+    return p.ds_da
+
+
+@pytest.mark.parametrize("tau_s", [0.0, 0.1, 0.3])
+def test_a_probe_waits_for_a_lagged_plant_and_gets_its_jacobian_within_5_percent(tau_s):
+    J = np.array([[1.0, -0.4, 0.2], [0.3, 0.8, -0.6]])
+    estimate = _probe_lagged(J, tau_s)
+    assert np.linalg.norm(estimate - J) / np.linalg.norm(J) < 0.05
+
+
+def test_reading_one_period_after_the_step_would_miss_that_by_far():
+    """What the settling wait is for: the old one-period probe on τ = 0.3 s (the bar the test above clears)."""
+    from funnels.jacobian import Settling
+
+    J = np.array([[1.0, -0.4, 0.2], [0.3, 0.8, -0.6]])
+    from funnels.plant import FirstOrderLag
+
+    plant = FirstOrderLag(linear_plant(J, start=np.full(3, 0.5)), 0.3)
+    p = ProbeRun(plant.actuation(), [0, 1, 2], 0.04, settling=Settling(max_periods=1))
+    while not p.done:
+        plant.command(p.tick(plant.read(), plant.actuation()))
+        plant.advance(0.2)
+    assert np.linalg.norm(p.ds_da - J) / np.linalg.norm(J) > 0.3
+
+
+def test_a_plant_that_first_moves_the_wrong_way_is_estimated_right():
+    J = np.array([[1.0, -0.4, 0.2], [0.3, 0.8, -0.6]])
+    estimate = _probe_lagged(J, tau_s=0.2, wrong_way=0.6)
+    assert np.linalg.norm(estimate - J) / np.linalg.norm(J) < 0.05
+
+
+def _stale_memory(plant, normaliser, J, near: bool) -> FunnelMemory:
+    """5 Jacobians of the wrong sign, stored at the start state (near) or far from it."""
+    memory = FunnelMemory(plant.sensors, plant.actuators, normaliser)
+    s0 = plant.read()
+    for k in range(5):
+        shift = np.zeros_like(s0) if near else np.full_like(s0, 3.0 + k)
+        memory.add(s0 + shift, s0 + shift, -J * (1 + 0.1 * k))
+    return memory
+
+
+@pytest.mark.parametrize("near", [False, True])
+def test_a_memory_of_five_stale_jacobians_no_longer_stops_a_skill(near):
+    J = np.array([[1.0, 0.5], [0.2, 1.0]])
+    plant = linear_plant(J, start=np.array([0.3, 0.3]))
+    normaliser = Normaliser(np.zeros(2), np.ones(2))
+    memory = _stale_memory(plant, normaliser, J, near)
+    skill = FunnelSkill("stale", ("s0", "s1"), ("a0", "a1"), J @ np.array([0.6, 0.5]), threshold=1e-3)
+    controller, _ = run(plant, skill, memory=memory, normaliser=normaliser)
+    assert controller.status is Status.SUCCESS, controller.reason
+    assert controller.jacobians_probed == 1
+    assert controller.jacobians_reused == (1 if near else 0)  # a stale one nearby costs one choice, no more
+
+
+def test_a_stored_jacobian_near_the_present_state_is_reused_without_a_probe():
+    J = np.array([[1.0, 0.5], [0.2, 1.0]])
+    plant = linear_plant(J, start=np.array([0.3, 0.3]))
+    normaliser = Normaliser(np.zeros(2), np.ones(2))
+    memory = FunnelMemory(plant.sensors, plant.actuators, normaliser)
+    s0 = plant.read()
+    memory.add(s0 + 0.05, s0 + 0.05, J)
+    skill = FunnelSkill("near", ("s0", "s1"), ("a0", "a1"), J @ np.array([0.6, 0.5]), threshold=1e-3)
+    controller, _ = run(plant, skill, memory=memory, normaliser=normaliser)
+    assert controller.status is Status.SUCCESS and controller.jacobians_probed == 0
+
+
+def test_the_step_limit_scales_the_whole_step_and_keeps_its_direction():
+    from funnels.controller import limit_step
+
+    np.testing.assert_allclose(limit_step(np.array([0.1, -0.01, 0.02]), 0.05), [0.05, -0.005, 0.01])
+    np.testing.assert_allclose(limit_step(np.array([0.01, 0.02]), 0.05), [0.01, 0.02])
+
+
+def test_broyden_updated_jacobians_go_into_the_memory():
+    plant = AnalyticPlant(("a0", "a1"), ("s0", "s1"), lambda a: np.array([np.tanh(2 * a[0]) + 0.2 * a[1],
+                                                                             0.3 * a[0] + a[1] ** 2]),
+                          np.array([0.2, 0.2]))
+    skill = FunnelSkill("b", ("s0", "s1"), ("a0", "a1"), np.array([0.75, 0.6]), threshold=1e-3, broyden=True)
+    controller, memory = run(plant, skill)
+    assert controller.status is Status.SUCCESS, controller.reason
+    assert controller.jacobians_updated > 0
+    assert len(memory) == controller.jacobians_probed + controller.jacobians_updated
+
+
+def test_non_finite_readings_end_the_skill_and_nothing_non_finite_is_stored(tmp_path):
+    class Breaking(AnalyticPlant):
+        def read(self):
+            return np.full(2, np.nan) if self.time_s > 2.5 else super().read()
+
+    plant = Breaking(("a0", "a1"), ("s0", "s1"), lambda a: a.copy(), np.array([0.2, 0.2]))
+    skill = FunnelSkill("nan", ("s0", "s1"), ("a0", "a1"), np.array([0.9, 0.1]), threshold=1e-6, max_step=0.01)
+    controller, memory = run(plant, skill)
+    assert controller.status is Status.FAILURE and "non-finite readings" in controller.reason
+    assert np.all(np.isfinite(plant.actuation()))
+    memory.save(tmp_path / "m.npz")
+    FunnelMemory.load(tmp_path / "m.npz")  # loads: nothing non-finite went in
+    with pytest.raises(ValueError, match="finite"):
+        memory.add(np.zeros(2), np.zeros(2), np.full((2, 2), np.inf))
+
+
+def test_the_free_models_own_derivative_is_subtracted_in_closed_loop():
+    """f_free is steep and of the opposite sign to the contact's effect: without the ∂f/∂a
+    subtraction every step would go the wrong way."""
+    C = np.array([[0.6, 0.1], [0.1, 0.5]])  # what contact adds: ∂Δs/∂a
+
+    def free(a):
+        return np.array([-2.0 * a[0] + 0.5 * a[0] ** 2, -1.5 * np.sin(a[1])])
+
+    def free_jacobian(a):
+        return np.diag([-2.0 + a[0], -1.5 * np.cos(a[1])])
+
+    plant = AnalyticPlant(("a0", "a1"), ("s0", "s1"), lambda a: free(a) + C @ a, np.array([0.3, 0.3]),
+                          free=free, free_jacobian=free_jacobian)
+    target = C @ np.array([0.6, 0.55])  # a target in Δs = s − f(a) = C·a
+    skill = FunnelSkill("free", ("s0", "s1"), ("a0", "a1"), target, threshold=1e-3)
+    controller, memory = run(plant, skill, free=plant.free_model())
+    assert controller.status is Status.SUCCESS, controller.reason
+    np.testing.assert_allclose(memory.J[0], C, atol=0.05)  # ∂s/∂a − ∂f/∂a, not ∂s/∂a
+    np.testing.assert_allclose(plant.actuation(), [0.6, 0.55], atol=0.01)
+
+
+def test_calibration_is_cached_by_fingerprint_and_a_stale_cache_is_remade_with_a_word(tmp_path):
+    from funnels.calibration import calibrate
+
+    group = FreeGroup(("a0",), ("s0",))
+    calls = []
+
+    def sample(g):
+        calls.append(g)
+        return [(np.array([x]), np.array([np.tanh(x)])) for x in np.linspace(0, 1, 9)]
+
+    said: list[str] = []
+    args = (("a0",), ("s0",), [group], sample, lambda g: 9)
+    calibrate(*args, "hand-A", tmp_path, False, say=said.append)
+    calibrate(*args, "hand-A", tmp_path, False, say=said.append)
+    assert len(calls) == 1 and "none cached" in said[0]  # the second came from the cache
+    calibrate(*args, "hand-B", tmp_path, False, say=said.append)
+    assert len(calls) == 2 and "made for another hand or code" in said[1]
+
+
+def test_the_hands_calibration_fingerprint_covers_its_code_grid_settle_time_and_network(monkeypatch):
+    import dataclasses
+
+    import hand.scenes as scenes
+    from hand.spec import DEFAULT_HAND
+
+    base = scenes.calibration_fingerprint(DEFAULT_HAND)
+    assert base == scenes.calibration_fingerprint(DEFAULT_HAND)
+    changed = dataclasses.replace(DEFAULT_HAND, integration=dataclasses.replace(
+        DEFAULT_HAND.integration, physics_hz=DEFAULT_HAND.integration.physics_hz * 2))
+    assert scenes.calibration_fingerprint(changed) != base
+    for name, value in (("FREE_SETTLE_S", 0.9), ("FREE_MLP_HIDDEN", (6, 3)), ("FREE_LEVELS", {1: 9, 2: 9}),
+                        ("FREE_MOTION_SOURCES", ("spec.py",))):
+        with monkeypatch.context() as m:
+            m.setattr(scenes, name, value)
+            assert scenes.calibration_fingerprint(DEFAULT_HAND) != base, name

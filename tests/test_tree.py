@@ -79,9 +79,10 @@ def test_fallback_runs_its_second_branch_after_the_first_fails(tmp_path):
 
 
 def test_retry_reruns_a_funnel_that_then_succeeds_from_its_refined_memory(tmp_path):
-    # max_ticks 9 is too short for probing (5 ticks) and converging; the second attempt reuses the
-    # Jacobian the first one stored and gets there.
-    tight = {**REACH, "max_ticks": 9, "threshold": 0.05}
+    # max_ticks 10 is too short for probing (9 ticks: rest, then explore and return for each
+    # actuator, each settled over 2 periods) and converging; the second attempt reuses the Jacobian
+    # the first one stored and gets there.
+    tight = {**REACH, "max_ticks": 10, "threshold": 0.05}
     report = run(write(tmp_path, {"reach": tight}, {"retry": "reach", "times": 3}))
     assert report["status"] == "SUCCESS"
     assert statuses(report) == [("reach", "FAILURE"), ("reach", "SUCCESS")]
@@ -281,3 +282,16 @@ def test_object_delta_reports_the_turn_about_the_palm_normal_and_the_tilt():
     assert delta["yaw_deg"] == pytest.approx(90.0, abs=0.01)
     assert delta["tilt_deg"] == pytest.approx(20.0, abs=0.01)
     assert delta["translation_m"] == [0.01, 0.0, 0.0]
+
+
+def test_the_report_says_which_memory_each_funnel_started_from(tmp_path):
+    import hashlib
+
+    path = write(tmp_path, {"reach": REACH}, "reach")
+    first = run(path)["skills"][0]
+    assert first["memory"]["loaded"] is False and first["jacobians_probed"] == 1 and first["probe_time_s"] > 0
+    stored = Path(first["memory"]["path"])
+    digest = hashlib.sha256(stored.read_bytes()).hexdigest()
+    second = run(path)["skills"][0]
+    assert second["memory"] == {"path": str(stored), "loaded": True, "tuples": 1, "sha256": digest}
+    assert second["jacobians_probed"] == 0 and second["status"] == "SUCCESS"

@@ -15,6 +15,7 @@ from py_trees.behaviour import Behaviour
 from py_trees.common import ParallelPolicy
 
 from funnels.controller import FunnelSkill
+from funnels.jacobian import Settling
 from funnels.memory import FunnelMemory
 from funnels.tree.leaves import ConditionLeaf, FunnelLeaf, OpenLoopLeaf, RigLeaf, TickTimeout
 from funnels.tree.loader import Sequence
@@ -67,7 +68,9 @@ def funnel_skill(name: str, spec: FunnelSpec, sequence: Sequence, target_full: n
     return FunnelSkill(name, dims, tuple(spec.actuators), target, spec.threshold,
                        spec.max_jacobians or control.max_jacobians, spec.max_ticks or control.max_ticks,
                        spec.probe_amplitude, spec.max_step, spec.track, spec.patience, spec.broyden,
-                       target_is_change=change)
+                       target_is_change=change,
+                       settling=Settling(spec.settle_tolerance, max_periods=spec.settle_max_periods),
+                       reuse_radius=spec.reuse_radius)
 
 
 class TreeBuilder:

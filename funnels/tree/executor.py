@@ -11,6 +11,7 @@ clean stop: the running leaves are terminated, the log and report are written, s
 
 from __future__ import annotations
 
+import hashlib
 import json
 import sys
 import time
@@ -53,11 +54,20 @@ class RunOptions:
     on_view: Callable[[int, str], None] | None = None  # receives the tree exactly as the live view draws it
 
 
-def prepare_memories(sequence: Sequence, rig: Rig, options: RunOptions,
-                     only: set[str] | None = None) -> tuple[dict[str, FunnelMemory], list[str]]:
+def memory_provenance(path: Path, memory: FunnelMemory | None) -> dict[str, Any]:
+    """Where a funnel's memory came from: the report says which funnel a run started from."""
+    if memory is None:
+        return {"path": str(path), "loaded": False, "tuples": 0, "sha256": None}
+    return {"path": str(path), "loaded": True, "tuples": len(memory),
+            "sha256": hashlib.sha256(path.read_bytes()).hexdigest()}
+
+
+def prepare_memories(sequence: Sequence, rig: Rig, options: RunOptions, only: set[str] | None = None,
+                     provenance: dict[str, dict[str, Any]] | None = None) -> tuple[dict[str, FunnelMemory], list[str]]:
     """Each funnel's memory (loaded, or new), with a target; records missing demonstrations.
 
-    `only` limits it to those skills (`funnels demo` records one).
+    `only` limits it to those skills (`funnels demo` records one); `provenance` receives where each
+    memory came from.
     """
     memories: dict[str, FunnelMemory] = {}
     recorded: list[str] = []
@@ -68,9 +78,13 @@ def prepare_memories(sequence: Sequence, rig: Rig, options: RunOptions,
         path = sequence.memory_path(name)
         if path.exists() and not options.fresh:
             memory = FunnelMemory.load(path, tuple(plant.sensors), tuple(plant.actuators), rig.fingerprint)
+            if provenance is not None:
+                provenance[name] = memory_provenance(path, memory)
         else:
             memory = FunnelMemory(tuple(plant.sensors), tuple(plant.actuators), rig.deformation.normaliser,
                                   fingerprint=rig.fingerprint)
+            if provenance is not None:
+                provenance[name] = memory_provenance(path, None)
         wants_change = any(isinstance(s, FunnelSpec) and s.target_mode == "change" and (s.target_from or n) == name
                            for n, s in sequence.skills.items())  # itself, or a funnel sharing its target
         needs_start = wants_change and name not in memory.demo_starts
@@ -152,8 +166,9 @@ def _failed_before_the_tree(sequence: Sequence, options: RunOptions, wall_start:
 
 def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -> dict[str, Any]:
     control = sequence.head.control
+    provenance: dict[str, dict[str, Any]] = {}
     try:
-        memories, recorded = prepare_memories(sequence, rig, options)
+        memories, recorded = prepare_memories(sequence, rig, options, provenance=provenance)
     except PlantFault as fault:
         return _failed_before_the_tree(sequence, options, wall_start, f"plant fault: {fault.reason}")
     skills = {name: funnel_skill(name, spec, sequence, memories[name].targets.get(spec.target_from or name),
@@ -209,7 +224,8 @@ def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -
         for name, memory in memories.items():
             if not sequence.skills[name].target_from:
                 memory.save(sequence.memory_path(name))
-    report = _report(sequence, options, status, reason, tick, tick * period, wall_start, builder, recorded)
+    report = _report(sequence, options, status, reason, tick, tick * period, wall_start, builder, recorded,
+                     provenance)
     if rig.summary is not None:
         report.update(rig.summary())
     log.write({"record": "end", "status": status, "reason": reason, "ticks": tick})
@@ -280,16 +296,20 @@ def _delta(run: Execution) -> dict[str, Any] | None:
 
 
 def _report(sequence: Sequence, options: RunOptions, status: str, reason: str, ticks: int, sim_time_s: float,
-            wall_start: float, builder: TreeBuilder, recorded: list[str]) -> dict[str, Any]:
+            wall_start: float, builder: TreeBuilder, recorded: list[str],
+            provenance: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    period = 1.0 / sequence.head.control.rate_hz
     runs = sorted((r for leaf in builder.leaves for r in leaf.executions), key=lambda r: r.start_tick)
     skills = []
     for run in runs:
         entry: dict[str, Any] = {"name": run.name, "kind": run.kind, "status": run.status, "reason": run.reason,
                                  "ticks": run.ticks}
         if run.kind == "funnel":
+            spec = sequence.skills[run.name]
             entry.update(jacobians_probed=run.jacobians_probed, jacobians_reused=run.jacobians_reused,
+                         jacobians_updated=run.jacobians_updated, probe_time_s=round(run.probe_ticks * period, 3),
                          final_error=None if run.final_error is None else round(run.final_error, 6),
-                         threshold=run.threshold)
+                         threshold=run.threshold, memory=provenance.get(spec.target_from or run.name))
         delta = _delta(run)
         if delta is not None:
             entry["object_delta"] = delta

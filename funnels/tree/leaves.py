@@ -33,6 +33,8 @@ class Execution:
     ticks: int = 0
     jacobians_probed: int = 0
     jacobians_reused: int = 0
+    jacobians_updated: int = 0
+    probe_ticks: int = 0
     final_error: float | None = None
     threshold: float | None = None
     ended: bool = False
@@ -105,6 +107,7 @@ class FunnelLeaf(RigLeaf):
         run = self.executions[-1]
         run.ticks, run.final_error = c.ticks, c.error
         run.jacobians_probed, run.jacobians_reused = c.jacobians_probed, c.jacobians_reused
+        run.jacobians_updated, run.probe_ticks = c.jacobians_updated, c.probe_ticks
         if result is ControllerStatus.RUNNING:
             self.feedback_message = (f"error {c.error:.4f} / {self.skill.threshold} · "
                                      f"J {c.jacobians_used}/{self.skill.max_jacobians}")

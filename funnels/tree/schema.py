@@ -82,6 +82,11 @@ class FunnelSpec(Strict):
     track: bool = Field(False, description="keep regulating after success (for parallels)")
     patience: int | None = Field(None, ge=1, le=100, description="ticks without progress before a new Jacobian")
     broyden: bool = Field(False, description="refine the Jacobian after every step (Broyden's secant update)")
+    settle_tolerance: float = Field(0.02, gt=0.0, le=1.0, description="a probe reads once the change over the "
+                                    "last period is under this fraction of the change since its command")
+    settle_max_periods: int = Field(8, ge=1, le=100, description="or after this many control periods")
+    reuse_radius: float = Field(0.5, gt=0.0, le=100.0, description="a stored Jacobian is reused only when its "
+                                "normalised (s, Δs) key lies this near the present state; else probe")
     target_from: str | None = Field(None, description="use that funnel's target and memory (the same funnel)")
     target_mode: Literal["absolute", "change"] = Field(
         "absolute", description="absolute: reach the demonstration's last Δs (the paper); change: add the "
