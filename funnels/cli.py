@@ -311,15 +311,26 @@ def summarise(log: RunLog) -> str:
     return "\n".join(lines)
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("funnels")
+    except PackageNotFoundError:
+        return "(not installed)"
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="funnels", description="Feedback funnels for a soft hand.")
+    parser.add_argument("--version", action="version", version=f"funnels {_version()}")
     sub = parser.add_subparsers(dest="command", required=True)
 
     def with_common(p: argparse.ArgumentParser, sets: bool = True) -> argparse.ArgumentParser:
         if sets:
             p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a field by dotted path")
-        p.add_argument("--seed", type=int, default=0)
-        p.add_argument("--cache", type=Path, default=None, help="calibration cache folder")
+        p.add_argument("--seed", type=int, default=0, help="what it changes is the task's (docs/sequences.md)")
+        p.add_argument("--cache", type=Path, default=None, help="calibration cache folder (default "
+                                                                 "$FUNNELS_CACHE or ~/.cache/funnels)")
         return p
 
     p = sub.add_parser("validate", help="check sequence files; exit 2 with every error")

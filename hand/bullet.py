@@ -1,8 +1,9 @@
 """The one place PyBullet is imported, and its DIRECT clients made, without a word on stdout.
 
-The CLI's stdout carries its JSON results (`funnels scene … | jq`). Bullet's C library prints its
-build time when imported and `argv[0]=` when a client connects, past Python's `sys.stdout`; so
-file descriptor 1 itself points at /dev/null for those two moments.
+The CLI's stdout carries its JSON results (`funnels scene … | jq`) and its stderr the user's
+progress and errors. Bullet's C library prints its build time (to stderr) when imported and
+`argv[0]=` (to stdout) when a client connects, past Python's `sys.stdout`; so those file
+descriptors themselves point at /dev/null for those two moments.
 """
 
 from __future__ import annotations
@@ -14,19 +15,22 @@ from contextlib import contextmanager
 
 
 @contextmanager
-def stdout_silenced() -> Iterator[None]:
+def stdout_silenced(fds: tuple[int, ...] = (1,)) -> Iterator[None]:
     sys.stdout.flush()
-    saved = os.dup(1)
+    sys.stderr.flush()
+    saved = [os.dup(fd) for fd in fds]
     try:
         with open(os.devnull, "wb") as devnull:
-            os.dup2(devnull.fileno(), 1)
+            for fd in fds:
+                os.dup2(devnull.fileno(), fd)
             yield
     finally:
-        os.dup2(saved, 1)
-        os.close(saved)
+        for fd, copy in zip(fds, saved, strict=True):
+            os.dup2(copy, fd)
+            os.close(copy)
 
 
-with stdout_silenced():
+with stdout_silenced((1, 2)):
     import pybullet as pb
     import pybullet_data
     from pybullet_utils.bullet_client import BulletClient

@@ -67,7 +67,8 @@ class _UrdfWriter:
 
     def link(self, name: str, group: str, mass: float, box: tuple[float, float, float] | None,
              centre: tuple[float, float, float] = (0.0, 0.0, 0.0), colour: str = "finger",
-             floor: bool = True) -> None:
+             floor: bool = True, capsule_radius: float | None = None) -> None:
+        """A link whose visual is `box`; it collides as that box, or as a capsule along its y axis."""
         floor_kgm2 = self.spec.integration.inertia_floor_kgm2 if floor else 0.0
         if box is None:
             inertia = (floor_kgm2 or 1e-6,) * 3
@@ -85,8 +86,13 @@ class _UrdfWriter:
         if box is not None:
             size = " ".join(f"{v:.6g}" for v in box)
             geometry = f'<origin xyz="{xyz}"/><geometry><box size="{size}"/></geometry>'
+            collision = geometry
+            if capsule_radius is not None:  # URDF capsules lie along z: turned onto the link's y
+                cylinder = max(box[1] - 2 * capsule_radius, 1e-4)
+                collision = (f'<origin xyz="{xyz}" rpy="1.5707963 0 0"/><geometry><capsule radius='
+                             f'"{capsule_radius:.6g}" length="{cylinder:.6g}"/></geometry>')
             text.append(f'<visual>{geometry}<material name="{colour}"><color rgba="{COLOURS[colour]}"/>'
-                        f'</material></visual><collision>{geometry}</collision>')
+                        f'</material></visual><collision>{collision}</collision>')
         text.append("</link>")
         self.parts.append("".join(text))
         self.link_groups[name] = group
@@ -129,7 +135,7 @@ class _UrdfWriter:
                 bend_no += 1
                 name = f"{chain.name}.bend.{bend_no}"
                 self.link(name, chain.name, link_mass, (width, 0.96 * length, thick),
-                          centre=(0.0, length / 2, 0.0), colour=colour)
+                          centre=(0.0, length / 2, 0.0), colour=colour, capsule_radius=chain.pad_radius_m or None)
                 info = JointInfo(name, "bend", chain.name, comp, chain.bend_stiffness_nm_per_rad)
                 self.joint(info, name, previous, name, xyz, rpy, (1.0, 0.0, 0.0))
                 previous, xyz, rpy = name, (0.0, length, 0.0), (0.0, 0.0, 0.0)

@@ -40,6 +40,15 @@ def palm_orientation(inclination_deg: float) -> Rotation:
     return Rotation.from_euler("y", inclination_deg, degrees=True)
 
 
+@dataclass(frozen=True)
+class Snapshot:
+    state_id: int
+    air_mass_kg: np.ndarray
+    commanded: np.ndarray
+    time_s: float
+    steps: int
+
+
 class HandSimulation:
     """The soft hand in PyBullet. Satisfies `funnels.plant.Plant`; adds what only a simulator knows.
 
@@ -99,8 +108,16 @@ class HandSimulation:
             self.link_group[i] = self.model.link_groups[link_name]
         c.setJointMotorControlArray(self.hand, self._joint_ids, pb.VELOCITY_CONTROL,
                                     forces=[0.0] * len(self._joint_ids))
-        m = spec.materials
         integ = spec.integration
+        passive = integ.implicit_damping_passive_per_s
+        rates = [passive if j.kind in ("twist", "lateral") else integ.implicit_damping_per_s for j in self.model.joints]
+        if max(rates) > 0:  # a velocity motor solved with the contacts: viscous damping that stays stable
+            n = len(self._joint_ids)
+            c.setJointMotorControlArray(self.hand, self._joint_ids, pb.POSITION_CONTROL, targetPositions=[0.0] * n,
+                                        targetVelocities=[0.0] * n, positionGains=[0.0] * n,
+                                        velocityGains=[min(1.0, r * self.dt_s) for r in rates],
+                                        forces=[integ.implicit_damping_max_nm] * n)
+        m = spec.materials
         c.changeDynamics(self.hand, -1, linearDamping=integ.link_linear_damping,
                          angularDamping=integ.link_angular_damping)
         for link in range(-1, c.getNumJoints(self.hand)):
@@ -222,6 +239,18 @@ class HandSimulation:
                                      f"{self.link_group.get(point[4], 'body') if point[2] == self.hand else 'body'}")
 
     # ----------------------------------------------------------------- what only a simulator knows
+    def snapshot(self) -> Snapshot:
+        """The whole state, physics and valves, to come back to (twin experiments, searches)."""
+        return Snapshot(self.client.saveState(), self.valves.air_mass_kg.copy(), self.valves.commanded.copy(),
+                        self.time_s, self.steps)
+
+    def restore(self, snapshot: Snapshot) -> None:
+        """Back to a snapshot of this same world (bodies are not re-created)."""
+        self.client.restoreState(snapshot.state_id)
+        self.valves.air_mass_kg = snapshot.air_mass_kg.copy()
+        self.valves.commanded = snapshot.commanded.copy()
+        self.time_s, self.steps = snapshot.time_s, snapshot.steps
+
     def disable(self, actuator: str) -> None:
         """The actuator stays vented and ignores commands from now on."""
         self._disabled.add(actuator)

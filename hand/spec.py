@@ -26,7 +26,7 @@ class Pneumatics:
     """Chamber constants shared by all actuators."""
 
     max_gauge_pressure_pa: float = 250_000.0  # the paper: the largest air mass reaches 250 kPa in free motion
-    full_fill_time_s: float = 0.4  # valves are not instant: 0 -> m_max takes this long
+    full_fill_time_s: float = 0.1  # valves are not instant: 0 -> m_max takes this long (v1: 0.4 s)
     min_volume_fraction: float = 0.2  # a squeezed chamber keeps this fraction of its rest volume
 
 
@@ -57,6 +57,7 @@ class SoftChainSpec:
     chamber_area_m2: float = 1.2e-4  # effective pressurised area of one chamber's cross-section
     chamber_arm_m: float = 0.006  # lever from the neutral (strain-limiting) layer to the area's centre
     chamber_rest_volume_per_link_m3: float = 1.2e-6
+    pad_radius_m: float = 0.0  # > 0: the links collide as capsules: rounded pads roll where flat boxes hinge on an edge
     sensor_offset_m: float = 0.008  # strain sensor distance from the neutral layer
 
 
@@ -130,20 +131,27 @@ class Materials:
 
 @dataclass(frozen=True)
 class Integration:
-    """Physics rate and the measures that keep explicit joint springs stable at it.
+    """Physics rate and what keeps the hand both stable and quick enough for a 5 Hz controller.
 
-    Rule measured for this hand (shared/notes): h*omega_max <~ 0.6 and h*lambda_max(M^-1 D) <~ 1.2.
-    The rotational inertia of every soft link is raised to `inertia_floor_kgm2` ("armature"):
-    statics stay exact, only the fast internal modes are slowed, which a 5 Hz controller never sees.
+    Explicit joint springs are stable when h·ω_max ≲ 0.6 (shared/notes), so the rotational inertia
+    of every soft link is raised to `inertia_floor_kgm2` ("armature"; statics stay exact). Hand v1
+    used 120 Hz and 4e-4 kg·m²: a finger then made only 20–33 % of a step in one 0.2 s control
+    period. Hand v2 runs at 480 Hz with 6.25e-6 kg·m² (h·ω_max ≈ 0.5), where the fingers' own mass
+    sets a 5 Hz mode; silicone is heavily damped, so each joint is also damped implicitly by the
+    solver (a velocity motor with no position gain, `implicit_damping_per_s`), which stays stable
+    where an explicit damper of that strength would not. Measured by benchmarks/step_response.py.
     """
 
-    physics_hz: float = 120.0
-    solver_iterations: int = 10
-    inertia_floor_kgm2: float = 4.0e-4  # scales with 1/rate²: 1e-4 at 240 Hz
-    joint_damping_nms_per_rad: float = 0.016
-    link_angular_damping: float = 12.0  # 1/s on absolute angular velocity: damps the slow modes
+    physics_hz: float = 360.0
+    solver_iterations: int = 5
+    inertia_floor_kgm2: float = 1.1e-5  # scales with 1/rate²
+    joint_damping_nms_per_rad: float = 0.001  # explicit, on top of the implicit damping
+    implicit_damping_per_s: float = 240.0  # each joint's velocity is cut by this rate × h every step
+    implicit_damping_passive_per_s: float = 60.0  # on the passive twist and lateral axes: less, or contacts creep
+    implicit_damping_max_nm: float = 100.0  # large: the damper never saturates (that would be friction)
+    link_angular_damping: float = 0.0  # 1/s on absolute angular velocity (v1: 12, unstable at 480 Hz)
     link_linear_damping: float = 0.5
-    max_joint_speed_rad_s: float = 60.0  # beyond this the simulation is unstable: PlantFault
+    max_joint_speed_rad_s: float = 150.0  # beyond this the simulation is unstable: PlantFault
     max_penetration_m: float = 0.006
 
 

@@ -135,10 +135,13 @@ class CubeTask(Task):
 
 class SlideStats:
     """The report's `slide` section: over the ticks the skill named `slide` runs, the wrist's normal
-    force and how far the object went; the target is the force when the slide began (what `press` reached)."""
+    force and how far the object went. The target is the force as the slide began: the median over
+    its first `START_TICKS` ticks. (Hand v1 took the last ticks of `press`; hand v2 settles within a
+    period, so those ticks show press's last step still ringing, 0.2–0.4 N below where it settles.)"""
+
+    START_TICKS = 5
 
     def __init__(self) -> None:
-        self.before: list[float] = []
         self.forces: list[float] = []
         self.x: list[float] = []
         self.contact: list[float] = []
@@ -153,13 +156,11 @@ class SlideStats:
             self.x.append(measure["object_x_m"])
             self.contact.append(measure["hand_contact_n"])
             self.penetration.append(measure["penetration_m"])
-        elif not self.forces:
-            self.before = [*self.before[-2:], measure["force_n"]]
 
     def summary(self) -> dict[str, Any]:
         if not self.forces:
             return {}
-        target = float(np.mean(self.before)) if self.before else float("nan")
+        target = float(np.median(self.forces[: self.START_TICKS]))
         forces = np.array(self.forces)
         return {"slide": {
             "distance_m": round(self.x[-1] - self.x[0], 4),

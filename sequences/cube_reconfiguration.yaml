@@ -20,7 +20,7 @@ skills:
   clamp:
     # squeeze the cube between thumb and middle and ring fingers: the operator presses it into them
     type: funnel
-    demo: {push_n: 1.0, axis: y, over_s: 1.5}
+    demo: {push_n: 2.0, axis: y, over_s: 1.5}  # 1 N moved Δs less than the threshold on hand v2: no squeeze
     target_dims: [middle.strain.proximal, middle.strain.distal, ring.strain.proximal, ring.strain.distal]
     actuators: [thumb.tip, thumb.scaffold.1]
     threshold: 0.02

@@ -10,10 +10,12 @@ control: {rate_hz: 5, max_ticks: 400}
 skills:
   press:
     type: funnel
-    demo: {translate_m: -0.025, axis: z, over_s: 1.5}  # the operator lifts the object 1.5 cm into the fingers
+    demo: {translate_m: -0.035, axis: z, over_s: 1.5}  # the operator lifts the object into the fingers
     target_dims: [ring.strain.proximal, ring.strain.distal]  # what pressing bends; one actuator reaches two
     actuators: [arm.z]
-    threshold: 0.02
+    threshold: 0.04  # hand v2 settles within a period, and so shows the fingertips' stick-slip on the
+                     # object's top: pressed by the arm the error comes within 0.035 of the target, then
+                     # wanders 0.035–0.08 (0.02, v1's threshold, is never met on v2)
     probe_amplitude: -0.03  # explore downwards first: lifting would lose the contact the Jacobian needs
     max_jacobians: 2
     patience: 2  # the arm reaches a new target within one period, the fingers a little later

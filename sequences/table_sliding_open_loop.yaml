@@ -6,10 +6,10 @@ control: {rate_hz: 5, max_ticks: 400}
 skills:
   press:
     type: funnel
-    demo: {translate_m: -0.025, axis: z, over_s: 1.5}
+    demo: {translate_m: -0.035, axis: z, over_s: 1.5}
     target_dims: [ring.strain.proximal, ring.strain.distal]  # what pressing bends; one actuator reaches two
     actuators: [arm.z]
-    threshold: 0.02
+    threshold: 0.04  # as table_sliding.yaml's press
     probe_amplitude: -0.03  # explore downwards first: lifting would lose the contact the Jacobian needs
     max_jacobians: 2
     patience: 2  # the arm reaches a new target within one period, the fingers a little later

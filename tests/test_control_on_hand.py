@@ -85,30 +85,43 @@ def test_change_target_moves_the_cube_where_an_absolute_target_is_already_met(ca
     assert moved["change"] >= 0.003, moved
 
 
-def test_reconfiguration_without_spin_shifts_the_cube_and_gaits_it_to_the_little_finger(calibration_cache, tmp_path):
-    """clamp → shift → shift → gait of sequences/cube_reconfiguration.yaml (spin is not reproduced yet)."""
+def _chain_without_spin(memory_dir: Path, cache: Path):
     from funnels.tree.rig import build_rig
 
-    memories = [f"skills.{n}.memory={tmp_path}/{n}.npz" for n in ("clamp", "spin", "shift")]
+    memories = [f"skills.{n}.memory={memory_dir}/{n}.npz" for n in ("clamp", "spin", "shift")]
     sequence = load_sequence(ROOT / "sequences" / "cube_reconfiguration.yaml",
-                             [*memories, "tree={sequence: [clamp, shift, shift, gait]}"])
-    rig = build_rig(sequence, 0, calibration_cache, show_progress=False)
+                             [*memories, "tree={sequence: [clamp, shift, gait]}"])
+    rig = build_rig(sequence, 0, cache, show_progress=False)
+    start_height = rig.object_pose()[0][2]
+    report = run_sequence(sequence, RunOptions(cache_dir=cache, echo=lambda line: None), rig=rig)
+    return rig, start_height, report
+
+
+def test_reconfiguration_without_spin_clamps_shifts_and_gaits_the_cube_then_does_it_again_from_memory(
+        calibration_cache, tmp_path):
+    """clamp → shift → gait of sequences/cube_reconfiguration.yaml (spin is not reproduced yet), judged by
+    the cube; then the same from the stored memories, which probes fewer Jacobians."""
+    rig, start_height, report = _chain_without_spin(tmp_path, calibration_cache)
     try:
-        start_height = rig.object_pose()[0][2]
-        report = run_sequence(sequence, RunOptions(cache_dir=calibration_cache, echo=lambda line: None), rig=rig)
         assert report["status"] == "SUCCESS", report["reason"]
-        assert [s["status"] for s in report["skills"]] == ["SUCCESS"] * 4
-        shifts = [s for s in report["skills"] if s["name"] == "shift"]
-        assert sum(s["object_delta"]["translation_m"][0] for s in shifts) >= 0.008  # the cube, not the error
-        assert shifts[1]["jacobians_probed"] == 0  # the second shift reuses the first one's Jacobian
+        assert [s["status"] for s in report["skills"]] == ["SUCCESS"] * 3
+        clamp, shift, gait = report["skills"]
+        assert clamp["jacobians_probed"] >= 1  # the clamp really squeezed: its target was not met at the start
+        assert {"thumb", "ring"} <= set(clamp["contacts_after_n"])  # through them
+        assert shift["object_delta"]["translation_m"][0] >= 0.003  # the cube, not the error
+        assert abs(shift["object_delta"]["yaw_deg"]) < 10
         touching = set(rig.true_contacts())
         assert "little" in touching and "ring" not in touching, touching
-        gait = report["skills"][-1]
         assert set(gait["contacts_after_n"]) == touching  # the report says so too
-        assert {"thumb", "ring"} <= set(report["skills"][0]["contacts_after_n"])  # the clamp squeezed through them
         assert rig.object_pose()[0][2] > start_height - 0.01  # never dropped
     finally:
         rig.close()
+    rig, _, again = _chain_without_spin(tmp_path, calibration_cache)
+    rig.close()
+    assert again["status"] == "SUCCESS", again["reason"]
+    probed = [sum(s.get("jacobians_probed", 0) for s in r["skills"]) for r in (report, again)]
+    assert probed[1] < probed[0], probed
+    assert again["skills"][1]["object_delta"]["translation_m"][0] >= 0.003
 
 
 @pytest.mark.xfail(strict=True, reason=(
@@ -142,10 +155,10 @@ def test_a_demonstration_that_drops_the_cube_ends_the_run_as_a_failure_with_its_
     from funnels.cli import main
 
     report, log = tmp_path / "r.json", tmp_path / "l.jsonl"
-    grasp = ("scene.initial_actuation={middle.proximal: 0.9, middle.distal: 0.15, ring.proximal: 0.9, "
-             "ring.distal: 0.15, thumb.tip: 0.3, thumb.scaffold.1: 0.3, thumb.scaffold.2: 0.3}")  # the thumb swung out
+    # palm down, the operator pulls the cube 5 cm out of the pinch, away from the palm, and lets go
+    drop = ["--set", "scene.palm_inclination_deg=180", "--set", "skills.clamp.demo={translate_m: 0.05, axis: z}"]
     code = main(["run", str(ROOT / "sequences" / "cube_reconfiguration.yaml"), "--no-live", "--fresh", "--frozen",
-                 "--report", str(report), "--log", str(log), "--cache", str(calibration_cache), "--set", grasp])
+                 "--report", str(report), "--log", str(log), "--cache", str(calibration_cache), *drop])
     assert code == 1
     written = json.loads(report.read_text())
     assert written["status"] == "FAILURE" and written["ticks"] == 0

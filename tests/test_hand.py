@@ -139,12 +139,12 @@ def test_pinch_grasp_holds_the_cube_for_ten_seconds_at_every_palm_inclination(in
 def test_demonstrated_rotation_twists_the_ring_finger_and_translation_strains_it():
     ranges = nominal_ranges(DEFAULT_HAND, HandSimulation().model)
     twist = DEFAULT_HAND.sensors.index("ring.strain.twist")
-    scene = CubeScene()
+    scene = CubeScene(CubeSceneConfig(grasp="pinch"))  # the grasp the sequences use
     before = scene.read()
     after = demonstrate(scene, CUBE, Demonstration(rotate_deg=20.0, axis="z"))[-1]
     assert abs(after[twist] - before[twist]) > 0.1 * ranges[twist]
     scene.close()
-    scene = CubeScene()
+    scene = CubeScene(CubeSceneConfig(grasp="pinch"))
     before = scene.read()
     after = demonstrate(scene, CUBE, Demonstration(translate_m=0.01, axis="x"))[-1]
     ring = [i for i, n in enumerate(DEFAULT_HAND.sensors) if n.startswith("ring.strain.")]
@@ -203,8 +203,12 @@ def test_frames_render_headless_to_png_and_gif(tmp_path):
 
     scene = CubeScene()
     frames = []
-    for _ in range(3):
+    index = scene.actuators.index("index.proximal")
+    for k in range(3):  # the index finger curls between frames, so no two frames are alike
         frames.append(render_frame(scene, 96, 72))
+        a = scene.actuation()
+        a[index] = 0.4 * (k + 1)
+        scene.command(a)
         scene.advance(0.2)
     assert frames[0].shape == (72, 96, 3) and frames[0].std() > 5  # not a blank image
     save_png(frames[0], tmp_path / "a.png")

@@ -165,11 +165,26 @@ def test_json_schema_accepts_every_sequence_and_rejects_what_a_schema_can_know()
             jsonschema.validate(document, schema)
 
 
-def test_show_writes_an_svg_of_the_tree(tmp_path):
+def test_show_writes_an_svg_of_the_tree_or_says_graphviz_is_missing(tmp_path, capsys):
+    """With Graphviz (as .ci/run installs it) an SVG of the tree; without, exit 2 naming what to install."""
+    import shutil
+
     out = tmp_path / "tree.svg"
-    assert main(["show", str(ROOT / "sequences" / "linear_demo.yaml"), "--format", "svg", "--out", str(out)]) == 0
+    status = main(["show", str(ROOT / "sequences" / "linear_demo.yaml"), "--format", "svg", "--out", str(out)])
+    if shutil.which("dot") is None:
+        assert status == 2 and "apt-get install graphviz" in capsys.readouterr().err and not out.exists()
+        return
+    assert status == 0
     text = out.read_text()
     assert text.lstrip().startswith("<?xml") and "<svg" in text and "reach" in text and "relax" in text
+
+
+def test_version_is_the_installed_distributions(capsys):
+    from importlib.metadata import version
+
+    with pytest.raises(SystemExit) as done:
+        main(["--version"])
+    assert done.value.code == 0 and capsys.readouterr().out.strip() == f"funnels {version('funnels')}"
 
 
 yaml_values = st.recursive(

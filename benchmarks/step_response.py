@@ -1,0 +1,124 @@
+"""Can a 5 Hz controller read this hand? Step responses of every actuator, free and in the clamp.
+
+For each actuator and each step size, the hand is brought to rest, then that one actuator's
+command is stepped and the readings are compared with an unstepped twin (same state restored):
+the difference is the step's own effect. For every sensor that the step moves by more than 2 % of
+its nominal span, it prints the fraction of the settled change (2 s later) made within one 0.2 s
+control period, and whether the change ever went the wrong way first (a sign reversal: more than
+5 % of the settled change against it). The last line is one JSON object with the worst figures.
+
+    python benchmarks/step_response.py [--steps 0.05 0.2] [--conditions free clamp]
+        [--hz 480 --floor 6.25e-6 --damping 0.001 --angular-damping 12 --valve 0.1]   (to compare settings)
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from collections.abc import Iterator
+from dataclasses import replace
+
+import numpy as np
+
+from hand.scenes import CubeScene, CubeSceneConfig, initial_actuation_vector
+from hand.sensors import nominal_ranges
+from hand.simulation import HandSimulation
+from hand.spec import DEFAULT_HAND, HandSpec
+
+PERIOD_S, SETTLED_S, SAMPLE_S = 0.2, 2.0, 0.01
+MOVED = 0.02  # of the nominal span: smaller changes are not judged
+REVERSAL = 0.05  # of the settled change, against it
+
+
+def trajectory(sim: HandSimulation, command: np.ndarray) -> np.ndarray:
+    """Readings every SAMPLE_S for SETTLED_S after commanding `command`."""
+    sim.command(command)
+    out = []
+    for _ in range(round(SETTLED_S / SAMPLE_S)):
+        sim.advance(SAMPLE_S)
+        out.append(sim.read())
+    return np.array(out)
+
+
+def responses(sim: HandSimulation, base: np.ndarray, steps: list[float],
+              actuators: list[int]) -> Iterator[tuple[int, float, np.ndarray]]:
+    """(actuator, step, stepped − unstepped readings over time) for each actuator and step."""
+    sim.command(base)
+    sim.advance(1.5)  # at rest
+    start = sim.snapshot()
+    twin = trajectory(sim, base)
+    for i in actuators:
+        for step in steps:
+            sim.restore(start)
+            command = base.copy()
+            command[i] = base[i] + step if base[i] + step <= 1.0 else base[i] - step
+            yield i, step, trajectory(sim, command) - twin
+
+
+def judge(change: np.ndarray, span: np.ndarray) -> list[tuple[int, float, bool]]:
+    """(sensor, fraction in one period, reversed) for the sensors the step moved."""
+    settled = change[-1]
+    at_period = change[round(PERIOD_S / SAMPLE_S) - 1]
+    out = []
+    for k in np.flatnonzero(np.abs(settled) > MOVED * span):
+        against = -np.sign(settled[k]) * change[:, k]
+        out.append((int(k), float(at_period[k] / settled[k]), bool(against.max() > REVERSAL * abs(settled[k]))))
+    return out
+
+
+def scenes(conditions: list[str], spec: HandSpec) -> Iterator[tuple[str, HandSimulation, np.ndarray]]:
+    if "free" in conditions:
+        sim = HandSimulation(spec, gravity=True)
+        yield "free", sim, np.full(len(spec.actuators), 0.3)
+        sim.close()
+    if "clamp" in conditions:
+        scene = CubeScene(CubeSceneConfig(grasp="pinch"), spec)
+        yield "clamp", scene, initial_actuation_vector(spec, scene.config.actuation)
+        scene.close()
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--steps", type=float, nargs="+", default=[0.05, 0.2])
+    parser.add_argument("--conditions", nargs="+", default=["free", "clamp"], choices=["free", "clamp"])
+    integration, pneumatics = DEFAULT_HAND.integration, DEFAULT_HAND.pneumatics
+    parser.add_argument("--hz", type=float, default=integration.physics_hz)
+    parser.add_argument("--iterations", type=int, default=integration.solver_iterations)
+    parser.add_argument("--floor", type=float, default=integration.inertia_floor_kgm2, help="inertia floor, kg·m²")
+    parser.add_argument("--damping", type=float, default=integration.joint_damping_nms_per_rad)
+    parser.add_argument("--angular-damping", type=float, default=integration.link_angular_damping)
+    parser.add_argument("--valve", type=float, default=pneumatics.full_fill_time_s, help="full fill time, s")
+    args = parser.parse_args()
+    spec = replace(DEFAULT_HAND, pneumatics=replace(pneumatics, full_fill_time_s=args.valve),
+                   integration=replace(integration, physics_hz=args.hz, solver_iterations=args.iterations,
+                                       inertia_floor_kgm2=args.floor, joint_damping_nms_per_rad=args.damping,
+                                       link_angular_damping=args.angular_damping))
+    names = spec.sensors
+    t0 = time.perf_counter()
+    worst, reversals, judged = 1.0, [], 0
+    print(f"{'condition':<7} {'actuator':<18} {'step':>5}  {'sensors':>7}  {'min fraction':>12}  worst sensor"
+          f"{'':<14} reversals")
+    for condition, sim, base in scenes(args.conditions, spec):
+        span = nominal_ranges(spec, sim.model)
+        for i, step, change in responses(sim, base, args.steps, list(range(len(spec.actuators)))):
+            rows = judge(change, span)
+            judged += len(rows)
+            if not rows:
+                print(f"{condition:<7} {spec.actuators[i]:<18} {step:>5.2f}  {0:>7}  {'-':>12}")
+                continue
+            k, fraction, _ = min(rows, key=lambda r: r[1])
+            flipped = [names[r[0]] for r in rows if r[2]]
+            reversals += [f"{condition}:{spec.actuators[i]}+{step:g}:{n}" for n in flipped]
+            worst = min(worst, fraction)
+            print(f"{condition:<7} {spec.actuators[i]:<18} {step:>5.2f}  {len(rows):>7}  {fraction:>12.3f}  "
+                  f"{names[k]:<26} {', '.join(flipped) or '-'}")
+    print(json.dumps({"settled_fraction_min": round(worst, 3), "sign_reversals": len(reversals),
+                      "reversed": reversals[:20], "responses_judged": judged,
+                      "physics_hz": args.hz, "inertia_floor_kgm2": args.floor, "joint_damping": args.damping,
+                      "angular_damping": args.angular_damping, "valve_full_fill_s": args.valve,
+                      "wall_s": round(time.perf_counter() - t0, 1)}))
+
+
+if __name__ == "__main__":
+    main()
