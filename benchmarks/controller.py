@@ -1,8 +1,11 @@
 """Controller tick and memory lookup cost, the plant's own time excluded. Prints one JSON line.
 
 A tick: 6 actuators × 40 sensors, a free model of six 5-3 MLPs (one per actuator, four sensors
-each), stepping with a stored Jacobian. A lookup: nearest (s, Δs) among 10³, 10⁴, 10⁵ tuples of
-funnel-like data (80-D keys driven by 8 latent causes), with the share of exact answers.
+each). Two figures: `tick_stepping_us`, every tick a Jacobian-transpose step with one stored
+Jacobian (it never gives up on it); `tick_probing_us`, the target out of reach and the memory
+empty, so the controller probes again and again (explore, settle, return, settle) and steps once
+between probes. A lookup: nearest (s, Δs) among 10³, 10⁴, 10⁵ tuples of funnel-like data (80-D
+keys driven by 8 latent causes), with the share of exact answers.
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ from funnels.plant import linear_plant
 N_S, N_A = 40, 6
 
 
-def tick_us(rng: np.random.Generator) -> float:
+def tick_us(rng: np.random.Generator, probing: bool) -> float:
     J = rng.normal(size=(N_S, N_A)) * 0.1
     plant = linear_plant(J, start=np.full(N_A, 0.2))
     groups = [FreeGroup((f"a{i}",), tuple(f"s{4 * i + k}" for k in range(4))) for i in range(N_A)]
@@ -29,10 +32,12 @@ def tick_us(rng: np.random.Generator) -> float:
     free: FreeMotionModel = fit_free_model(plant.actuators, plant.sensors, groups, samples, "bench")
     normaliser = Normaliser(np.full(N_S, -1.0), np.full(N_S, 1.0))
     memory = FunnelMemory(plant.sensors, plant.actuators, normaliser)
-    memory.add(plant.read(), np.zeros(N_S), J)
-    target = np.zeros(12) + 5.0  # unreachable: the controller keeps stepping
+    if not probing:
+        memory.add(plant.read(), np.zeros(N_S), J)
+    target = np.zeros(12) + 5.0  # unreachable: the controller keeps stepping, or probing
     skill = FunnelSkill("bench", tuple(f"s{i}" for i in range(12)), plant.actuators, target,
-                        threshold=1e-9, max_jacobians=10**6, max_ticks=10**6)
+                        threshold=1e-9, max_jacobians=10**6, max_ticks=10**6,
+                        patience=1 if probing else 10**9)
     controller = FunnelController(plant, skill, Deformation(free, normaliser), memory)
     n = 2000
     start = time.perf_counter()
@@ -73,9 +78,9 @@ def lookup(rng: np.random.Generator, n: int) -> tuple[float, float]:
 
 def main() -> None:
     rng = np.random.default_rng(0)
-    tick = tick_us(rng)
+    stepping, probing = tick_us(rng, probing=False), tick_us(rng, probing=True)
     lookups = {str(n): lookup(rng, n) for n in (1000, 10000, 100000)}
-    print(json.dumps({"tick_us": round(tick, 1),
+    print(json.dumps({"tick_stepping_us": round(stepping, 1), "tick_probing_us": round(probing, 1),
                       "lookup_us": {n: round(us, 1) for n, (us, _) in lookups.items()},
                       "lookup_exact_fraction": {n: round(hit, 3) for n, (_, hit) in lookups.items()},
                       "sensors": N_S, "actuators": N_A}))
