@@ -310,3 +310,23 @@ def test_the_report_says_which_memory_each_funnel_started_from(tmp_path):
     second = run(path)["skills"][0]
     assert second["memory"] == {"path": str(stored), "loaded": True, "tuples": 1, "sha256": digest}
     assert second["jacobians_probed"] == 0 and second["status"] == "SUCCESS"
+
+
+@pytest.mark.parametrize(("name", "message"), [("alias_bomb.yaml", "once aliases are expanded"),
+                                               ("recursive_alias.yaml", "alias that contains itself")])
+def test_hostile_yaml_is_refused_before_anything_expands_it(name, message, capsys):
+    path = ROOT / "tests" / "data" / "hostile" / name
+    assert main(["validate", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.startswith(f"{path}:")
+
+
+def test_nesting_deeper_than_the_parser_follows_is_an_error_not_a_traceback(tmp_path, capsys):
+    deep = tmp_path / "deep.yaml"
+    deep.write_text("tree: " + "[" * 3000 + "]" * 3000 + "\n")
+    assert main(["validate", str(deep)]) == 2
+    assert "nested deeper" in capsys.readouterr().err
+    shallow_but_too_deep = tmp_path / "deep2.yaml"
+    shallow_but_too_deep.write_text("tree: " + "[" * 80 + "]" * 80 + "\n")
+    assert main(["validate", str(shallow_but_too_deep)]) == 2
+    assert "nested deeper than 64 levels" in capsys.readouterr().err

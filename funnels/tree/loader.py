@@ -65,32 +65,58 @@ class Sequence:
 
 
 # ------------------------------------------------------------------------------ YAML with lines
+MAX_DEPTH = 64  # a sequence file nests a few levels; deeper is a mistake or an attack
+MAX_NODES = 20_000  # after aliases are expanded: an alias bomb expands exponentially
+
+
 class _Lines:
-    """Line of every mapping key and sequence item, by path; and duplicate keys found on the way."""
+    """Line of every mapping key and sequence item, by path; and duplicate keys found on the way.
+
+    The walk is iterative and bounded: more than MAX_DEPTH levels, more than MAX_NODES nodes once
+    aliases are expanded, or an alias that contains itself is an error, found before anything
+    expands the document (pydantic would, and so would this walk).
+    """
 
     def __init__(self, root: yaml.Node | None):
         self.lines: dict[tuple[Any, ...], int] = {}
         self.values: dict[tuple[Any, ...], int] = {}  # where a key's value starts (a node's own line)
         self.duplicates: list[tuple[tuple[Any, ...], int]] = []
+        self.problem: tuple[int, str] | None = None  # (line, what is wrong): the document must not be used
         if root is not None:
-            self._walk(root, ())
+            self._walk(root)
 
-    def _walk(self, node: yaml.Node, path: tuple[Any, ...]) -> None:
-        self.lines.setdefault(path, node.start_mark.line + 1)
-        if isinstance(node, yaml.MappingNode):
-            seen: set[str] = set()
-            for key, value in node.value:
-                name = key.value if isinstance(key, yaml.ScalarNode) else str(key.value)
-                if name in seen:
-                    self.duplicates.append((path + (name,), key.start_mark.line + 1))
-                seen.add(name)
-                self.lines[path + (name,)] = key.start_mark.line + 1
-                self.values[path + (name,)] = value.start_mark.line + 1
-                self._walk(value, path + (name,))
-        elif isinstance(node, yaml.SequenceNode):
-            for i, item in enumerate(node.value):
-                self.lines[path + (i,)] = item.start_mark.line + 1
-                self._walk(item, path + (i,))
+    def _walk(self, root: yaml.Node) -> None:
+        stack: list[tuple[yaml.Node, tuple[Any, ...], tuple[int, ...]]] = [(root, (), ())]
+        count = 0
+        while stack:
+            node, path, ancestors = stack.pop()
+            count += 1
+            line = node.start_mark.line + 1
+            if id(node) in ancestors:
+                self.problem = (line, "an alias that contains itself (a recursive document) is not allowed")
+                return
+            if len(path) > MAX_DEPTH:
+                self.problem = (line, f"nested deeper than {MAX_DEPTH} levels")
+                return
+            if count > MAX_NODES:
+                self.problem = (line, f"more than {MAX_NODES} nodes once aliases are expanded (an alias bomb?)")
+                return
+            self.lines.setdefault(path, line)
+            inner = (*ancestors, id(node))
+            if isinstance(node, yaml.MappingNode):
+                seen: set[str] = set()
+                for key, value in node.value:
+                    name = key.value if isinstance(key, yaml.ScalarNode) else str(key.value)
+                    if name in seen:
+                        self.duplicates.append((path + (name,), key.start_mark.line + 1))
+                    seen.add(name)
+                    self.lines[path + (name,)] = key.start_mark.line + 1
+                    self.values[path + (name,)] = value.start_mark.line + 1
+                    stack.append((value, path + (name,), inner))
+            elif isinstance(node, yaml.SequenceNode):
+                for i, item in enumerate(node.value):
+                    self.lines[path + (i,)] = item.start_mark.line + 1
+                    stack.append((item, path + (i,), inner))
 
     def line(self, path: tuple[Any, ...]) -> int:
         for n in range(len(path), -1, -1):
@@ -150,13 +176,19 @@ def read_yaml(path: Path, text: str | None = None) -> tuple[Any, _Lines]:
             raise SequenceError([f"{path}:1: (file): cannot read: {error.strerror or error}"]) from None
     try:
         root = yaml.compose(text, Loader=yaml.SafeLoader)
-        data = yaml.safe_load(text)
+        lines = _Lines(root)
+        if lines.problem is not None:
+            line, problem = lines.problem
+            raise SequenceError([f"{path}:{line}: (file): {problem}"])
+        return yaml.safe_load(text), lines
     except yaml.YAMLError as error:
         mark = getattr(error, "problem_mark", None) or getattr(error, "context_mark", None)
         line = mark.line + 1 if mark else 1
         problem = getattr(error, "problem", None) or str(error)
         raise SequenceError([f"{path}:{line}: (file): YAML syntax: {problem}"]) from None
-    return data, _Lines(root)
+    except RecursionError:  # PyYAML's composer recurses once per level
+        raise SequenceError([f"{path}:1: (file): nested deeper than the YAML parser can follow "
+                             f"(a sequence file needs a few levels, at most {MAX_DEPTH})"]) from None
 
 
 def apply_override(data: dict[str, Any], assignment: str) -> tuple[Any, ...]:

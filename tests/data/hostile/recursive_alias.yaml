@@ -1,0 +1,6 @@
+# expect: a recursive alias, refused
+sequence: loop
+scene: &s
+  task: cube
+  more: *s
+tree: x
