@@ -125,15 +125,26 @@ def test_cube_deforms_the_fingers_it_touches_and_no_others():
     free.close()
 
 
-@pytest.mark.parametrize("inclination", [float(d) for d in range(0, 360, 30)])
-def test_pinch_grasp_holds_the_cube_for_ten_seconds_at_every_palm_inclination(inclination):
-    scene = CubeScene(CubeSceneConfig(grasp="pinch", palm_inclination_deg=inclination))
+def _holds(width_m: float, inclination: float, drift_m: float) -> None:
+    scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, palm_inclination_deg=inclination))
     start = scene.cube_pose().position_m
     scene.advance(10.0)
-    assert np.linalg.norm(scene.cube_pose().position_m - start) < 0.005
+    assert np.linalg.norm(scene.cube_pose().position_m - start) < drift_m
     touching = set(scene.contacts(CUBE))
     assert {"thumb", "ring", "middle"} <= touching and "palm" not in touching  # held off the palm
     scene.close()
+
+
+@pytest.mark.parametrize("inclination", [float(d) for d in range(30, 360, 90)])
+def test_pinch_grasp_holds_the_cube_for_ten_seconds_between_the_right_angles(inclination):
+    _holds(0.045, inclination, 0.003)
+
+
+@pytest.mark.parametrize("inclination", [0.0, 90.0, 180.0, 270.0])
+@pytest.mark.parametrize("width_m", [0.028, 0.032, 0.036, 0.045, 0.050, 0.060])
+def test_the_clamp_holds_the_papers_widths_at_four_inclinations_for_ten_seconds(width_m, inclination):
+    """Issue 14: drift under 3 mm, off the palm, between thumb and the middle and ring pads."""
+    _holds(width_m, inclination, 0.003)
 
 
 def test_demonstrated_rotation_twists_the_ring_finger_and_translation_strains_it():
