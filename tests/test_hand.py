@@ -243,3 +243,19 @@ def test_a_simulation_writes_nothing_to_stdout():
     code = "from hand.simulation import HandSimulation; HandSimulation().close(); print('done')"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout == "done\n"
+
+
+def test_pad_kinematics_put_a_vented_fingers_pad_at_its_tip_facing_out_of_the_palm():
+    from hand.reach import PadKinematics
+
+    sim = HandSimulation(gravity=False)
+    pads = PadKinematics(sim).pads(np.zeros(len(sim.actuators)))
+    index = DEFAULT_HAND.fingers[0]
+    length = index.link_length_m * sum(index.compartments)
+    position, normal = pads["index"]
+    origin, palm = sim.palm_pose_world()
+    local = palm.inv().apply(position - origin)
+    expected = np.array(index.mount_xyz) + [0.0, length - 0.4 * index.link_length_m, index.thickness_m / 2]
+    np.testing.assert_allclose(local, expected, atol=1e-3)
+    np.testing.assert_allclose(palm.inv().apply(normal), [0.0, 0.0, 1.0], atol=1e-3)  # straight, pad up
+    sim.close()
