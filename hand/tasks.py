@@ -18,6 +18,7 @@ from scipy.spatial.transform import Rotation
 from funnels.controller import Deformation
 from funnels.deformation import Normaliser
 from funnels.task import PlantNames, Task, fingers_of
+from funnels.tree.loader import did_you_mean
 from funnels.tree.rig import Rig
 from funnels.tree.schema import Demo, Fraction, SceneBase
 from hand.spec import DEFAULT_HAND
@@ -70,7 +71,7 @@ def _hand_names(arm: bool) -> PlantNames:
 
 def _unknown_actuators(items: Any, where: tuple[Any, ...], names: PlantNames) -> list[tuple[tuple[Any, ...], str]]:
     keyed = isinstance(items, dict)
-    return [((*where, name if keyed else i), f"unknown actuator {name!r}")
+    return [((*where, name if keyed else i), f"unknown actuator {name!r}{did_you_mean(name, names.actuators)}")
             for i, name in enumerate(items) if name not in names.actuators]
 
 

@@ -123,3 +123,19 @@ def test_every_scene_field_of_every_task_is_documented():
     missing = [f"{name}.{field}" for name, task in registered_tasks().items()
                for field in task.scene_model.model_fields if field != "task" and f"`{field}`" not in doc]
     assert not missing, missing
+
+
+def test_every_field_of_a_sequence_file_is_named_in_the_reference():
+    """docs/sequences.md cannot drift from the schema: each field appears in its code."""
+    import re
+
+    from funnels.tree import schema
+
+    doc = (ROOT / "docs" / "sequences.md").read_text()
+    fenced = re.findall(r"```[a-z]*\n(.*?)```", doc, flags=re.S)
+    inline = re.findall(r"`([^`\n]+)`", re.sub(r"```.*?```", "", doc, flags=re.S))
+    named = {word for span in fenced + inline for word in re.findall(r"[a-z_0-9]+", span)}
+    models = (schema.SequenceHead, schema.Control, schema.Demo, schema.Entry, schema.FunnelSpec, schema.Step,
+              schema.OpenLoopSpec, schema.ErrorBelow, schema.ConditionSpec, *schema.NODE_KINDS.values())
+    missing = [f"{m.__name__}.{f}" for m in models for f in m.model_fields if f not in named]
+    assert not missing, missing

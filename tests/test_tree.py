@@ -330,3 +330,16 @@ def test_nesting_deeper_than_the_parser_follows_is_an_error_not_a_traceback(tmp_
     shallow_but_too_deep.write_text("tree: " + "[" * 80 + "]" * 80 + "\n")
     assert main(["validate", str(shallow_but_too_deep)]) == 2
     assert "nested deeper than 64 levels" in capsys.readouterr().err
+
+
+def test_unknown_names_get_a_suggestion_and_set_errors_name_the_set_argument(capsys):
+    shift = str(ROOT / "sequences" / "shift.yaml")
+    assert main(["validate", shift, "--set", "skills.shift.actuators=[thumb.scafold.2]", "--set", "tree=shfit"]) == 2
+    err = capsys.readouterr().err
+    assert "--set skills.shift.actuators=[thumb.scafold.2]: skills.shift.actuators.0: unknown actuator " \
+           "'thumb.scafold.2' (did you mean 'thumb.scaffold.2'?)" in err
+    assert "--set tree=shfit: tree: unknown skill or subtree 'shfit' (did you mean 'shift'?)" in err
+    assert main(["validate", shift, "--set", "skills.shfit.threshold=0.1"]) == 2
+    err = capsys.readouterr().err
+    assert "--set skills.shfit.threshold=0.1: skills.shfit: a skill needs a type" in err
+    assert "Unable to extract tag" not in err

@@ -8,6 +8,7 @@ what the schema cannot: names of skills, subtrees, actuators, sensors and finger
 
 from __future__ import annotations
 
+import difflib
 import fnmatch
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -123,6 +124,12 @@ class _Lines:
             if path[:n] in self.lines:
                 return self.lines[path[:n]]
         return 1
+
+
+def did_you_mean(name: str, known: Any) -> str:
+    """' (did you mean 'x'?)' for the closest known name, or nothing when none is close."""
+    close = difflib.get_close_matches(str(name), [str(k) for k in known], n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
 
 
 def _dotted(path: tuple[Any, ...]) -> str:
@@ -387,21 +394,23 @@ def _check_names(head: SequenceHead, skills: dict[str, Any], subtrees: dict[str,
         for i, name in enumerate(items):
             if name not in actuators:
                 errors.add(where + (i,) if isinstance(items, list) else where + (name,),
-                           f"unknown actuator {name!r}")
+                           f"unknown actuator {name!r}{did_you_mean(name, actuators)}")
 
     for name, skill in skills.items():
         where = ("skills", name)
         if isinstance(skill, FunnelSpec):
             for i, pattern in enumerate(skill.target_dims):
                 if not fnmatch.filter(sensors, pattern):
-                    errors.add(where + ("target_dims", i), f"{pattern!r} matches no sensor")
+                    errors.add(where + ("target_dims", i),
+                               f"{pattern!r} matches no sensor{did_you_mean(pattern, sensors)}")
             check_actuators(skill.actuators, where + ("actuators",))
             for i, finger in enumerate(skill.entry.contact):
                 if finger not in fingers:
-                    errors.add(where + ("entry", "contact", i), f"unknown finger {finger!r}")
+                    errors.add(where + ("entry", "contact", i),
+                               f"unknown finger {finger!r}{did_you_mean(finger, fingers)}")
             for dim in skill.target or {}:
                 if dim not in sensors:
-                    errors.add(where + ("target", dim), f"unknown sensor {dim!r}")
+                    errors.add(where + ("target", dim), f"unknown sensor {dim!r}{did_you_mean(dim, sensors)}")
                 elif not any(fnmatch.fnmatch(dim, p) for p in skill.target_dims):
                     errors.add(where + ("target", dim), f"{dim!r} is not one of the target_dims")
             if skill.target is not None and skill.demo is None and skill.target_from is None:
@@ -409,7 +418,17 @@ def _check_names(head: SequenceHead, skills: dict[str, Any], subtrees: dict[str,
                 if missing:
                     errors.add(where + ("target",), f"no target value for {', '.join(missing)}")
             if skill.target_from is not None and not isinstance(skills.get(skill.target_from), FunnelSpec):
-                errors.add(where + ("target_from",), f"{skill.target_from!r} is not a funnel skill")
+                funnels = [n for n, s in skills.items() if isinstance(s, FunnelSpec)]
+                errors.add(where + ("target_from",), f"{skill.target_from!r} is not a funnel skill"
+                           f"{did_you_mean(skill.target_from, funnels)}")
+            elif skill.target_from is not None:
+                source = skills[skill.target_from]
+                if skill.target_from == name or source.target_from is not None:
+                    errors.add(where + ("target_from",), f"{skill.target_from!r} takes its own target from "
+                               f"{source.target_from!r}: name the funnel that has the demonstration")
+                elif source.demo is None:
+                    errors.add(where + ("target_from",), f"{skill.target_from!r} has no demo to share "
+                               "(target_from shares a demonstrated target and its memory)")
         elif isinstance(skill, OpenLoopSpec):
             for k, step in enumerate(skill.steps):
                 check_actuators(step.set, where + ("steps", k, "set"))
@@ -417,15 +436,15 @@ def _check_names(head: SequenceHead, skills: dict[str, Any], subtrees: dict[str,
             for key in ("contact", "no_contact"):
                 for i, finger in enumerate(getattr(skill, key) or []):
                     if finger not in fingers:
-                        errors.add(where + (key, i), f"unknown finger {finger!r}")
+                        errors.add(where + (key, i), f"unknown finger {finger!r}{did_you_mean(finger, fingers)}")
             if skill.error_below and not isinstance(skills.get(skill.error_below.skill), FunnelSpec):
                 errors.add(where + ("error_below", "skill"), f"{skill.error_below.skill!r} is not a funnel skill")
     for where, node in [(("tree",), tree)] + [(("subtrees", n), t) for n, t in subtrees.items()]:
         for ref, explicit, ref_path in _references(node, where):
             if explicit and ref not in subtrees:
-                errors.add(ref_path, f"unknown subtree {ref!r}")
+                errors.add(ref_path, f"unknown subtree {ref!r}{did_you_mean(ref, subtrees)}")
             elif not explicit and ref not in skills and ref not in subtrees:
-                errors.add(ref_path, f"unknown skill or subtree {ref!r}")
+                errors.add(ref_path, f"unknown skill or subtree {ref!r}{did_you_mean(ref, [*skills, *subtrees])}")
     _check_cycles(subtrees, skills, errors)
 
 
