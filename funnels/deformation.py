@@ -93,10 +93,16 @@ class MLP:
     @classmethod
     def fit(cls, x: np.ndarray, y: np.ndarray, hidden: tuple[int, ...] = (5, 3), seed: int = 0,
             restarts: int = 3, max_iter: int = 3000) -> MLP:
-        """Least squares with L-BFGS from a few seeded starts; keeps the best."""
+        """Least squares with L-BFGS from a few seeded starts; keeps the best.
+
+        Outputs are standardised, but never by less than 1e-3 of the largest output's spread: a
+        sensor that free motion hardly moves (a finger's twist) would otherwise be blown up to unit
+        variance, its numerical noise would dominate the loss, and the fit of the others would
+        suffer (the ring finger's vented corner was off by 8.5 % of its span, now 0.5 %).
+        """
         x, y = np.atleast_2d(x), np.atleast_2d(y)
         x_mean, x_std = x.mean(0), np.maximum(x.std(0), 1e-12)
-        y_mean, y_std = y.mean(0), np.maximum(y.std(0), 1e-12)
+        y_mean, y_std = y.mean(0), np.maximum(y.std(0), 1e-3 * float(y.std(0).max()) + 1e-12)
         xh, yh = (x - x_mean) / x_std, (y - y_mean) / y_std
         shapes = cls.shapes(x.shape[1], hidden, y.shape[1])
         sizes = [int(np.prod(s)) for s in shapes]

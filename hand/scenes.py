@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+import funnels.deformation as deformation_module
 from funnels.calibration import calibrate
 from funnels.deformation import FreeGroup, FreeMotionModel
 from funnels.plant import PlantFault
@@ -160,11 +161,13 @@ FREE_MOTION_SOURCES = ("spec.py", "model.py", "pneumatics.py", "sensors.py", "si
 
 
 def calibration_fingerprint(spec: HandSpec) -> str:
-    """What shapes the free-motion model: the hand's numbers, the code that simulates free motion,
-    the grid, the settle time and the network's size. A cache under another fingerprint is stale."""
+    """What shapes the free-motion model: the hand's numbers, the code that simulates free motion and
+    the code that fits it, the grid, the settle time and the network's size. A cache under another
+    fingerprint is stale."""
     digest = hashlib.sha256()
     for name in FREE_MOTION_SOURCES:
         digest.update((Path(__file__).parent / name).read_bytes())
+    digest.update(Path(deformation_module.__file__).read_bytes())  # the MLP and its fit
     levels = "-".join(str(v) for v in FREE_LEVELS.values())
     hidden = "x".join(str(h) for h in FREE_MLP_HIDDEN)
     return f"{spec.fingerprint()}-{digest.hexdigest()[:12]}-l{levels}-s{FREE_SETTLE_S:g}-h{hidden}"

@@ -47,6 +47,34 @@ def test_free_model_fits_held_out_free_motion_of_every_finger(free):
         assert r2 >= 0.99, (group.actuators, r2)
 
 
+def test_free_model_is_within_2_percent_of_span_on_its_grid_and_in_the_vented_corner(free):
+    """Issue 13: everywhere in the actuation box, vented corner included (v1 missed it by 28 %)."""
+    from hand.scenes import FREE_LEVELS, grid_points
+
+    span = nominal_ranges(DEFAULT_HAND, CubeScene().model)
+    rng = np.random.default_rng(5)
+    for group in free_groups(DEFAULT_HAND):
+        n = len(group.actuators)
+        points = grid_points(n, FREE_LEVELS[n]) + [tuple(rng.uniform(0.0, 0.05, n)) for _ in range(5)]
+        rows = [DEFAULT_HAND.sensors.index(s) for s in group.sensors]
+        worst = max(float(np.max(np.abs(s[rows] - free.predict(a)[rows]) / span[rows]))
+                    for a, s in free_motion_samples(DEFAULT_HAND, group.actuators, points))
+        assert worst < 0.02, (group.actuators, worst)
+
+
+@pytest.mark.parametrize("name", ["shift.yaml", "cube_reconfiguration.yaml", "shift_palm.yaml"])
+def test_the_contact_the_hand_senses_is_the_simulators_in_every_grasp_the_sequences_use(name, calibration_cache):
+    from funnels.tree.rig import build_rig
+
+    sequence = load_sequence(ROOT / "sequences" / name)
+    rig = build_rig(sequence, 0, calibration_cache, show_progress=False)
+    try:
+        sensed = rig.touching(sequence.head.control.contact_threshold)
+        assert sensed == set(rig.true_contacts()) - {"palm"}  # the palm has no sensors, as on the RH3
+    finally:
+        rig.close()
+
+
 def test_demonstrated_shift_is_reproduced_in_the_pinch_grasp_and_the_cube_moves_towards_the_little_finger(
         calibration_cache, tmp_path):
     """sequences/shift.yaml from its default start: demonstration, probing, stepping — and the cube."""
