@@ -160,6 +160,7 @@ class FreeMotionModel:
     nets: list[MLP]
     constants: np.ndarray  # value of every sensor that no group predicts
     fingerprint: str
+    sample_range: tuple[np.ndarray, np.ndarray] | None = None  # each sensor's min and max over the calibration
     _index: list[tuple[list[int], list[int]]] = field(default_factory=list, repr=False)
 
     def __post_init__(self) -> None:
@@ -189,6 +190,7 @@ class FreeMotionModel:
             "version": np.array(FORMAT_VERSION), "kind": np.array("free_motion_model"),
             "fingerprint": np.array(self.fingerprint), "actuators": np.array(self.actuators),
             "sensors": np.array(self.sensors), "constants": self.constants,
+            **({"sample_lo": self.sample_range[0], "sample_hi": self.sample_range[1]} if self.sample_range else {}),
             "n_groups": np.array(len(self.groups)),
         }
         for g, (group, net) in enumerate(zip(self.groups, self.nets, strict=True)):
@@ -216,7 +218,8 @@ class FreeMotionModel:
                 weights = [data[f"g{g}_w{k}"] for k in range(int(data[f"g{g}_n_weights"]))]
                 nets.append(MLP(weights, *(data[f"g{g}_{n}"] for n in ("x_mean", "x_std", "y_mean", "y_std"))))
             return cls(tuple(data["actuators"].tolist()), tuple(data["sensors"].tolist()), groups, nets,
-                       data["constants"], model_print)
+                       data["constants"], model_print,
+                       (data["sample_lo"], data["sample_hi"]) if "sample_lo" in data else None)
         except KeyError as missing:
             raise ModelFileError(f"{path}: free-motion model lacks {missing}") from None
 
@@ -253,8 +256,10 @@ def fit_free_model(actuators: tuple[str, ...], sensors: tuple[str, ...], groups:
         rows = [sensors.index(n) for n in group.sensors]
         nets.append(MLP.fit(a[:, cols], s[:, rows], hidden, seed))
         constants = s[0] if constants is None else constants
+    readings = np.vstack([s for _, s in samples.values()]) if samples else np.zeros((1, len(sensors)))
     return FreeMotionModel(actuators, sensors, groups, nets,
-                           np.zeros(len(sensors)) if constants is None else constants.copy(), fingerprint)
+                           np.zeros(len(sensors)) if constants is None else constants.copy(), fingerprint,
+                           (readings.min(0), readings.max(0)))
 
 
 @dataclass
@@ -274,6 +279,23 @@ class Normaliser:
         lo, hi = data.min(0), data.max(0)
         widen = np.maximum(np.asarray(min_span) - (hi - lo), 0.0) / 2
         return cls(lo - widen, hi + widen)
+
+    @classmethod
+    def empirical(cls, sample_range: tuple[np.ndarray, np.ndarray], readings: list[np.ndarray],
+                  fallback_span: np.ndarray, min_fraction: float = 0.5) -> tuple[Normaliser, np.ndarray]:
+        """The paper's "empirically determined minimum and maximum values": each sensor's range over
+        the calibration samples and the given readings (a demonstration's). A sensor whose range is
+        under `min_fraction` of `fallback_span` (a twist that free motion never moves) gets the
+        fallback span about its range's centre. Returns the normaliser and which sensors fell back."""
+        lo, hi = (np.array(v, float) for v in sample_range)
+        if readings:
+            data = np.vstack(readings)
+            lo, hi = np.minimum(lo, data.min(0)), np.maximum(hi, data.max(0))
+        fallback = (hi - lo) < min_fraction * fallback_span
+        centre = (lo + hi) / 2
+        lo = np.where(fallback, centre - fallback_span / 2, lo)
+        hi = np.where(fallback, centre + fallback_span / 2, hi)
+        return cls(lo, hi), fallback
 
     @property
     def span(self) -> np.ndarray:

@@ -37,6 +37,7 @@ class FunnelMemory:
     targets: dict[str, np.ndarray] = field(default_factory=dict)  # skill -> target Δs (full vector, raw)
     demo_starts: dict[str, np.ndarray] = field(default_factory=dict)  # skill -> Δs when its demonstration began
     fingerprint: str = ""
+    normaliser_fallback: list[str] = field(default_factory=list)  # sensors whose range is nominal, not measured
     _tree: cKDTree | None = field(default=None, repr=False)
     _keys: np.ndarray | None = field(default=None, repr=False)
     _projection: tuple[np.ndarray, np.ndarray] | None = field(default=None, repr=False)
@@ -136,6 +137,7 @@ class FunnelMemory:
         for name, target in self.targets.items():
             arrays[f"target:{name}"] = target
         arrays["start_names"] = np.array(list(self.demo_starts), dtype=str)
+        arrays["normaliser_fallback"] = np.array(self.normaliser_fallback, dtype=str)
         for name, start in self.demo_starts.items():
             arrays[f"start:{name}"] = start
         atomic_savez(path, arrays)
@@ -153,6 +155,8 @@ class FunnelMemory:
                          str(data["fingerprint"]))
             if "start_names" in data:  # files written before target_mode: change existed lack it
                 memory.demo_starts = {str(n): data[f"start:{n}"] for n in data["start_names"].tolist()}
+            if "normaliser_fallback" in data:
+                memory.normaliser_fallback = [str(n) for n in data["normaliser_fallback"].tolist()]
         except KeyError as missing:
             raise ModelFileError(f"{path}: funnel memory lacks {missing}") from None
         n, n_s, n_a = len(memory.s), len(memory.sensors), len(memory.actuators)

@@ -94,11 +94,21 @@ def _pose_of(sim: Any, body: str):
     return pose
 
 
-def _normaliser(sim: Any) -> Normaliser:
+def _normalisers(sim: Any, free: Any):
+    """The rig's normaliser (empirical over the calibration) and the maker of each new funnel's
+    (over the calibration and its demonstration); nominal spans where free motion does not move a
+    sensor enough to measure its range (twist, lateral)."""
     from hand.sensors import nominal_ranges
 
-    ranges = nominal_ranges(sim.spec, sim.model)
-    return Normaliser(-ranges / 2, ranges / 2)
+    nominal = nominal_ranges(sim.spec, sim.model)
+    if free.sample_range is None:  # a model without its samples' range: the nominal one
+        fixed = Normaliser(-nominal / 2, nominal / 2)
+        return fixed, lambda readings: (fixed, np.ones(len(nominal), bool))
+
+    def make(readings: list[np.ndarray]) -> tuple[Normaliser, np.ndarray]:
+        return Normaliser.empirical(free.sample_range, readings, nominal)
+
+    return make([])[0], make
 
 
 class CubeTask(Task):
@@ -129,7 +139,9 @@ class CubeTask(Task):
             initial_actuation=dict(scene.initial_actuation) if scene.initial_actuation else None)
         free = calibrate_hand(cache_dir=cache_dir, show_progress=show_progress)
         sim = Simulation(config, seed=seed)
-        return Rig(sim, Deformation(free, _normaliser(sim)), free.fingerprint, restart=lambda: sim.reset(seed),
+        normaliser, empirical = _normalisers(sim, free)
+        return Rig(sim, Deformation(free, normaliser), free.fingerprint, restart=lambda: sim.reset(seed),
+                   empirical=empirical,
                    demonstrate=_demonstrator(sim, CUBE), object_pose=_pose_of(sim, CUBE),
                    true_contacts=lambda: sim.contacts(CUBE), frame=lambda w, h: render_frame(sim, w, h))
 
@@ -209,7 +221,9 @@ class TableTask(Task):
             return render_world(sim, np.array([x + 0.05, -0.45, 0.25]), np.array([x, -0.02, 0.04]), width, height)
 
         stats = SlideStats()
-        return Rig(sim, Deformation(free, _normaliser(sim)), free.fingerprint, restart=lambda: sim.reset(seed),
+        normaliser, empirical = _normalisers(sim, free)
+        return Rig(sim, Deformation(free, normaliser), free.fingerprint, restart=lambda: sim.reset(seed),
+                   empirical=empirical,
                    demonstrate=_demonstrator(sim, "object"), object_pose=_pose_of(sim, "object"),
                    true_contacts=lambda: sim.contacts("object"), measure=measure, frame=frame,
                    observe=stats.observe, summary=stats.summary)

@@ -456,3 +456,26 @@ def test_the_hands_calibration_fingerprint_covers_its_code_grid_settle_time_and_
         with monkeypatch.context() as m:
             m.setattr(scenes, name, value)
             assert scenes.calibration_fingerprint(DEFAULT_HAND) != base, name
+
+
+def test_the_empirical_normaliser_spans_calibration_and_demonstration_and_names_its_fallbacks():
+    calibration = (np.array([0.0, -0.2, 0.001]), np.array([1.0, 0.4, 0.0012]))
+    demonstration = [np.array([0.5, 0.6, 0.0011]), np.array([1.3, 0.1, 0.0011])]
+    nominal = np.array([1.0, 0.5, 0.04])
+    normaliser, fallback = Normaliser.empirical(calibration, demonstration, nominal)
+    np.testing.assert_allclose(normaliser.lo[:2], [0.0, -0.2])
+    np.testing.assert_allclose(normaliser.hi[:2], [1.3, 0.6])  # the demonstration went past free motion
+    assert fallback.tolist() == [False, False, True]  # free motion and the demo hardly moved the third
+    np.testing.assert_allclose(normaliser.span[2], 0.04)
+    np.testing.assert_allclose((normaliser.lo[2] + normaliser.hi[2]) / 2, 0.0011)
+
+
+def test_a_new_funnels_memory_keeps_its_normaliser_and_what_fell_back(tmp_path):
+    plant = linear_plant(np.eye(2))
+    normaliser, fallback = Normaliser.empirical((np.zeros(2), np.array([1.0, 1e-4])), [], np.ones(2))
+    memory = FunnelMemory(plant.sensors, plant.actuators, normaliser,
+                          normaliser_fallback=[s for s, f in zip(plant.sensors, fallback, strict=True) if f])
+    memory.save(tmp_path / "m.npz")
+    loaded = FunnelMemory.load(tmp_path / "m.npz")
+    assert loaded.normaliser_fallback == ["s1"]
+    np.testing.assert_allclose(loaded.normaliser.span, normaliser.span)

@@ -76,30 +76,37 @@ def prepare_memories(sequence: Sequence, rig: Rig, options: RunOptions, only: se
         if not isinstance(spec, FunnelSpec) or spec.target_from is not None or (only and name not in only):
             continue
         path = sequence.memory_path(name)
+        memory = None
         if path.exists() and not options.fresh:
             memory = FunnelMemory.load(path, tuple(plant.sensors), tuple(plant.actuators), rig.fingerprint)
-            if provenance is not None:
-                provenance[name] = memory_provenance(path, memory)
-        else:
-            memory = FunnelMemory(tuple(plant.sensors), tuple(plant.actuators), rig.deformation.normaliser,
-                                  fingerprint=rig.fingerprint)
-            if provenance is not None:
-                provenance[name] = memory_provenance(path, None)
+        if provenance is not None:
+            provenance[name] = memory_provenance(path, memory)
         wants_change = any(isinstance(s, FunnelSpec) and s.target_mode == "change" and (s.target_from or n) == name
                            for n, s in sequence.skills.items())  # itself, or a funnel sharing its target
-        needs_start = wants_change and name not in memory.demo_starts
-        if spec.target is None and (name not in memory.targets or needs_start):
+        needs_demo = spec.target is None and (memory is None or name not in memory.targets
+                                              or (wants_change and name not in memory.demo_starts))
+        readings: list[np.ndarray] = []
+        if needs_demo:
             assert spec.demo is not None and rig.demonstrate is not None
             options.echo(f"recording the demonstration of {name} ({_describe(spec.demo)})")
             held = plant.actuation()
-            memory.demo_starts[name] = rig.deformation.state(plant.read(), held)
+            start = rig.deformation.state(plant.read(), held)
             try:
                 readings = rig.demonstrate(spec.demo)
             except PlantFault as fault:
                 raise PlantFault(f"during the demonstration of {name}: {fault.reason}") from fault
-            memory.targets[name] = target_from_demonstration(readings, held, rig.deformation.free)
             recorded.append(name)
             rig.restart()
+        if memory is None:  # a new funnel: its normaliser from the calibration and its demonstration
+            normaliser, fallback = rig.normaliser_for(readings)
+            memory = FunnelMemory(tuple(plant.sensors), tuple(plant.actuators), normaliser,
+                                  fingerprint=rig.fingerprint,
+                                  normaliser_fallback=[s for s, f in zip(plant.sensors, fallback, strict=True) if f])
+        if needs_demo:
+            memory.demo_starts[name] = start
+            memory.targets[name] = target_from_demonstration(readings, held, rig.deformation.free)
+        if provenance is not None:  # the report names the sensors whose range is nominal, not measured
+            provenance[name]["normaliser_nominal_fallback"] = list(memory.normaliser_fallback)
         memories[name] = memory
     for name, spec in sequence.skills.items():  # funnels that share another's target share its memory
         if isinstance(spec, FunnelSpec) and spec.target_from in memories:

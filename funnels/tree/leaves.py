@@ -14,7 +14,7 @@ import numpy as np
 import py_trees
 from py_trees.common import Status
 
-from funnels.controller import FunnelController, FunnelSkill
+from funnels.controller import Deformation, FunnelController, FunnelSkill
 from funnels.controller import Status as ControllerStatus
 from funnels.memory import FunnelMemory
 from funnels.tree.rig import Rig
@@ -96,7 +96,8 @@ class FunnelLeaf(RigLeaf):
 
     def initialise(self) -> None:
         """Checks nothing yet: the entry condition is the controller's first tick."""
-        self.controller = FunnelController(self.rig.plant, self.skill, self.rig.deformation, self.memory,
+        deformation = Deformation(self.rig.deformation.free, self.memory.normaliser)  # the funnel's own units
+        self.controller = FunnelController(self.rig.plant, self.skill, deformation, self.memory,
                                            entry=self._entry_failure)
         self._begin(threshold=self.skill.threshold)
 

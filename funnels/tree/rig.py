@@ -17,6 +17,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from funnels.controller import Deformation
+from funnels.deformation import Normaliser
 from funnels.plant import Plant
 from funnels.task import fingers_of
 from funnels.tree.schema import Demo
@@ -40,6 +41,7 @@ class Rig:
     measure: Callable[[], dict[str, float]] | None = None  # what the log records every tick (forces, positions)
     observe: Callable[[dict[str, Any], frozenset[str]], None] | None = None  # every tick's record, running names
     summary: Callable[[], dict[str, Any]] | None = None  # what the task adds to the run's report
+    empirical: Callable[[list[np.ndarray]], tuple[Normaliser, np.ndarray]] | None = None  # see normaliser_for
 
     def __post_init__(self) -> None:
         sensors = tuple(self.plant.sensors)
@@ -47,6 +49,13 @@ class Rig:
 
     def close(self) -> None:
         self.plant.close()
+
+    def normaliser_for(self, readings: list[np.ndarray]) -> tuple[Normaliser, np.ndarray]:
+        """A new funnel's normaliser: the task's empirical one over the calibration and these readings
+        (its demonstration), with which sensors fell back to nominal ranges; else the rig's own."""
+        if self.empirical is not None:
+            return self.empirical(readings)
+        return self.deformation.normaliser, np.zeros(len(self.plant.sensors), bool)
 
     def deformation_n(self) -> np.ndarray:
         """Normalised Δs of the present state."""
