@@ -74,6 +74,9 @@ def buss_step(J: np.ndarray, e: np.ndarray) -> np.ndarray:
     return -(float(e @ Jg) / denominator) * g
 
 
+MEANINGFUL_GAIN = 0.02  # a reused Jacobian "lowered the error" only if by at least 2 % (not by rounding)
+
+
 def limit_step(da: np.ndarray, max_step: float) -> np.ndarray:
     """Scales the whole step so no actuator moves more than `max_step`: it keeps the direction of
     Jᵀe that Buss's α was computed for (clipping each component would turn it)."""
@@ -238,10 +241,11 @@ class FunnelController:
     def _stored_candidate(self, s: np.ndarray, ds: np.ndarray) -> int | None:
         """The nearest stored Jacobian not yet tried, if it was measured near here; None: probe.
 
-        After a reused Jacobian that never lowered the error below where it was chosen, probe:
-        the memory's nearest answer was wrong here, and the next nearest is farther still.
+        After a reused Jacobian that never lowered the error by MEANINGFUL_GAIN below where it was
+        chosen, probe: the memory's nearest answer was wrong here, and the next nearest (often a
+        Broyden update of the same one) is no better.
         """
-        if self._reused_current and self._best_error >= self._error_at_choice:
+        if self._reused_current and self._best_error > (1.0 - MEANINGFUL_GAIN) * self._error_at_choice:
             return None
         found = self.memory.nearest(s, ds, exclude=self._tried)
         if found is None or self.memory.distance(found, s, ds) > self.skill.reuse_radius:

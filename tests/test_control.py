@@ -479,3 +479,20 @@ def test_a_new_funnels_memory_keeps_its_normaliser_and_what_fell_back(tmp_path):
     loaded = FunnelMemory.load(tmp_path / "m.npz")
     assert loaded.normaliser_fallback == ["s1"]
     np.testing.assert_allclose(loaded.normaliser.span, normaliser.span)
+
+
+def test_a_reused_jacobian_that_only_rounds_the_error_down_is_followed_by_a_probe():
+    """A stored Jacobian whose actuator is now disabled changes nothing but the last digits of the
+    error; the funnel must probe, not try the memory's next nearest (v2's disabled-swing case)."""
+    J = np.array([[1.0, 0.5], [0.2, 1.0]])
+    plant = linear_plant(J, start=np.array([0.3, 0.3]))
+    plant.disable("a0")
+    normaliser = Normaliser(np.zeros(2), np.ones(2))
+    memory = FunnelMemory(plant.sensors, plant.actuators, normaliser)
+    s0 = plant.read()
+    for k in range(5):  # only the disabled actuator's column: its steps move nothing
+        memory.add(s0 + 0.01 * k, s0 + 0.01 * k, np.array([[1.0 + 0.01 * k, 0.0], [0.2, 0.0]]))
+    skill = FunnelSkill("stuck", ("s0", "s1"), ("a0", "a1"), J @ np.array([0.0, 0.6]), threshold=1e-3)
+    controller, _ = run(plant, skill, memory=memory, normaliser=normaliser)
+    assert controller.status is Status.SUCCESS, controller.reason
+    assert controller.jacobians_reused == 1 and controller.jacobians_probed == 1
