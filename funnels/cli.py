@@ -300,11 +300,21 @@ def summarise(log: RunLog) -> str:
         lines.append(f"status: {log.end['status']} ({log.end['reason']})")
     leaves = [n for n in log.nodes if n["kind"] in ("funnel", "open_loop", "condition")]
     for node in leaves:
-        running = [t for t in log.ticks if any(s["id"] == node["id"] and s["status"] == "RUNNING" for s in t["nodes"])]
-        final = log.ticks[-1]["nodes"] if log.ticks else []
-        status = next((s for s in final if s["id"] == node["id"]), {"status": "INVALID", "message": ""})
-        lines.append(f"  {node['name']:<16} [{node['kind']}] ran {len(running)} ticks; last: {status['status']} "
-                     f"{status['message']}")
+        history = [s for t in log.ticks for s in t["nodes"] if s["id"] == node["id"]]
+        # a leaf's ticks are those it ran, the one it finished on included (what its own message counts);
+        # a finished leaf keeps its status on later ticks until its parent resets it
+        ran, previous = 0, None
+        for state in history:
+            status = state["status"]
+            if status == "RUNNING" or (status in ("SUCCESS", "FAILURE") and previous != status):
+                ran += 1
+            previous = status
+        seen = [s for s in history if s["status"] != "INVALID"]  # INVALID: reset by its parent afterwards
+        if not seen:
+            lines.append(f"  {node['name']:<16} [{node['kind']}] never ran")
+            continue
+        lines.append(f"  {node['name']:<16} [{node['kind']}] ran {ran} ticks; last: {seen[-1]['status']} "
+                     f"{seen[-1]['message']}")
     jacobians = [e for t in log.ticks for e in t["events"] if e["kind"] in ("probed", "reused")]
     lines.append(f"jacobian events: {sum(e['kind'] == 'probed' for e in jacobians)} probed, "
                  f"{sum(e['kind'] == 'reused' for e in jacobians)} reused")

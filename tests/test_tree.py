@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -344,3 +345,19 @@ def test_unknown_names_get_a_suggestion_and_set_errors_name_the_set_argument(cap
     err = capsys.readouterr().err
     assert "--set skills.shfit.threshold=0.1: skills.shfit: a skill needs a type" in err
     assert "Unable to extract tag" not in err
+
+
+def test_inspect_counts_the_ticks_a_skill_reports_and_keeps_a_failure_a_failure(tmp_path, capsys):
+    path = write(tmp_path, {"impossible": {**IMPOSSIBLE, "max_jacobians": 1}, "reach": REACH, "never": LOWER},
+                 {"sequence": [{"fallback": ["impossible", "reach"]}, {"fallback": ["reach", "never"]}]})
+    log = tmp_path / "run.jsonl"
+    run(path, log=log, frozen=True)
+    assert main(["inspect", str(log)]) == 0
+    lines = [line for line in capsys.readouterr().out.splitlines() if line.startswith("  ")]
+    impossible, first_reach, second_reach, never = lines
+    assert "last: FAILURE" in impossible  # not the INVALID its parent left it in
+    assert "never ran" in never
+    counted = [re.search(r"ran (\d+) ticks; last: SUCCESS .* after (\d+) ticks", line) for line in (first_reach,
+                                                                                            second_reach)]
+    assert all(counted) and all(m.group(1) == m.group(2) for m in counted), lines  # "ran N" = the skill's own
+    assert counted[1].group(1) == "1"  # the second reach succeeded at once, from the stored Jacobian
