@@ -361,3 +361,29 @@ def test_inspect_counts_the_ticks_a_skill_reports_and_keeps_a_failure_a_failure(
                                                                                             second_reach)]
     assert all(counted) and all(m.group(1) == m.group(2) for m in counted), lines  # "ran N" = the skill's own
     assert counted[1].group(1) == "1"  # the second reach succeeded at once, from the stored Jacobian
+
+
+def test_an_exception_mid_run_still_leaves_the_log_and_an_error_report_and_no_temporary_files(tmp_path):
+    from funnels.tree.rig import build_rig
+
+    path = write(tmp_path, {"reach": REACH}, "reach")
+    sequence = load_sequence(path)
+    rig = build_rig(sequence, seed=0)
+    advance = rig.plant.advance
+
+    def breaks(seconds):
+        advance(seconds)
+        if rig.plant.time_s > 1.0:
+            raise RuntimeError("the bridge to the hand went away")
+
+    rig.plant.advance = breaks
+    out = tmp_path / "out"
+    report = run_sequence(sequence, RunOptions(echo=lambda line: None, log=out / "l.jsonl", report=out / "r.json"),
+                          rig=rig)
+    assert report["status"] == "ERROR" and "the bridge to the hand went away" in report["reason"]
+    assert json.loads((out / "r.json").read_text())["status"] == "ERROR"
+    assert report["skills"][0]["status"] == "ERROR"
+    end = json.loads((out / "l.jsonl").read_text().splitlines()[-1])
+    assert end["record"] == "end" and end["status"] == "ERROR"
+    assert sorted(p.name for p in out.iterdir()) == ["l.jsonl", "r.json"]  # nothing half-written
+    assert not (tmp_path / "memories").exists()  # a broken run keeps no funnel

@@ -11,6 +11,7 @@ clean stop: the running leaves are terminated, the log and report are written, s
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import sys
@@ -223,11 +224,16 @@ def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -
         else:
             root.stop(Status.INVALID)
             status, reason = "FAILURE", f"tick limit {control.max_ticks} reached"
+    except Exception as error:  # a bug, or a plant that broke in a way it did not report: the run still
+        status, reason = "ERROR", f"{type(error).__name__}: {error}"  # leaves its log and its report
+        with contextlib.suppress(Exception):
+            root.stop(Status.INVALID)
+        _mark_running(builder, reason, "ERROR")
     finally:
         view.close()
     if status == "INTERRUPTED":
         _mark_running(builder, "interrupted (SIGINT)", "INTERRUPTED")
-    if not options.frozen:
+    if not options.frozen and status != "ERROR":  # a funnel learnt in a broken run is not kept
         for name, memory in memories.items():
             if not sequence.skills[name].target_from:
                 memory.save(sequence.memory_path(name))
