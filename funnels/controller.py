@@ -9,8 +9,8 @@ on the simulator, an analytic plant or a real hand.
                          └── the nearest stored one within `reuse_radius`, else probe a new one
 
 The paper's rule, with two guards: a stored Jacobian is reused only near where it was measured
-(its (s, Δs) key within `reuse_radius`), and one that was reused and never lowered the error is
-followed by a probe, not by another stored one. So a memory full of stale Jacobians costs one
+(its (s, Δs) key within `reuse_radius`), and one that was reused and did not lower the error by
+2 % is followed by a probe, not by another stored one. So a memory full of stale Jacobians costs one
 wasted choice, not the whole budget. Every Jacobian probed or Broyden-updated is kept.
 
 SUCCESS when ‖e‖ < threshold; FAILURE when the entry condition fails, after `max_jacobians`

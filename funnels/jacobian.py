@@ -8,10 +8,10 @@ every sensor, so a Jacobian probed for one skill serves another.
 
 Waiting matters: a plant read one control period after a step shows a transient, not its
 response (a first-order lag of τ = 0.3 s makes 49 % of its change in a 0.2 s period, and the
-formula then gives a Jacobian 60 % too small). So each reading is taken once the change over the
-last period is under `settle_tolerance` of the change since the command (or under `floor`, for a
-channel that does not move), or after `max_periods`. Before the first column the probe also lets
-the plant come to rest at the base actuation.
+formula then gives (f + f²)/2 of the Jacobian for f = 0.49, about 64 % too small). So each
+reading is taken once the change over the last period is under `settle_tolerance` of the change
+since the command (or under `floor`, for a channel that does not move), or after `max_periods`.
+Before the first column the probe also lets the plant come to rest at the base actuation.
 
 A probe is tick-driven like everything the tree runs: `ProbeRun.tick(s, a_now)` is called once a
 control period and returns the actuation to command next; the caller lets the plant advance.
@@ -82,7 +82,6 @@ class ProbeRun:
     scale: np.ndarray | float = 1.0
     settling: Settling = field(default_factory=Settling)
     ds_da: np.ndarray = field(init=False)
-    ticks: int = field(default=0, init=False)  # control periods this probe has taken
     _k: int = field(default=0, init=False)
     _phase: str = field(default="rest", init=False)  # rest → explore → back → (next column) explore ...
     _periods: int = field(default=0, init=False)
@@ -105,7 +104,6 @@ class ProbeRun:
         """One control period: takes the reading, returns the actuation to command."""
         if self.done:
             return self.base
-        self.ticks += 1
         x = s / self.scale
         if self._previous is None:  # the probe's first tick: the plant starts coming to rest at the base
             self._previous = self._reference = x
