@@ -141,6 +141,19 @@ def test_bad_file_is_rejected_with_its_line_and_field(path, capsys):
     assert (got_line, got_field.strip()) == (line, field), first
 
 
+MANY = sorted((ROOT / "tests" / "data" / "many").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("path", MANY, ids=lambda p: p.name)
+def test_validate_reports_every_error_in_one_pass(path, capsys):
+    """Schema, tree and name errors together: one run lists each, at its line and field, and no other."""
+    expected = {tuple(item.split(" ", 1)) for item in
+                path.read_text().splitlines()[1].removeprefix("# expect: ").split(" ; ")}
+    assert main(["validate", str(path)]) == 2
+    got = {tuple(line.split(":")[1:3]) for line in capsys.readouterr().err.splitlines()}
+    assert {(line, field.strip()) for line, field in got} == expected
+
+
 def test_good_files_validate(capsys):
     assert main(["validate", *map(str, GOOD)]) == 0
 

@@ -15,17 +15,19 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from pydantic import ValidationError
+from pydantic import TypeAdapter, ValidationError
 
 from funnels.task import DEFAULT_TASK, PlantNames, Task, UnknownTask, get_task
 from funnels.tree.schema import (
     NODE_KINDS,
     ConditionSpec,
+    Control,
     FunnelSpec,
     IncludeNode,
     Node,
     OpenLoopSpec,
     SequenceHead,
+    Skill,
     SubtreeNode,
 )
 
@@ -248,19 +250,17 @@ def load_sequence(path: str | Path, overrides: list[str] | tuple[str, ...] = (),
         raise SequenceError(errors.out)
     for assignment in overrides:
         errors.overridden[apply_override(data, assignment)] = assignment
+    # Every stage runs on what the stages before it could check, so one pass finds every error: a
+    # skill that fails its schema is left out of the name checks, but its name still counts as known.
     try:
-        head = SequenceHead.model_validate(data)
+        head, broken = SequenceHead.model_validate(data), set()
     except ValidationError as error:
         errors.pydantic(error)
-        raise SequenceError(errors.out) from None
-    if errors.out:
-        raise SequenceError(errors.out)
+        head, broken = _salvage(data)
     task, scene = _scene_of(head.scene, errors)
-    if task is None:
-        raise SequenceError(errors.out)
-    head = head.model_copy(update={"scene": scene})
+    if scene is not None and not errors.out:
+        head = head.model_copy(update={"scene": scene})
 
-    names = task.names(scene)
     skills = dict(head.skills)
     subtrees: dict[str, Node] = {}
     resolver = _Resolver(path, errors, skills, subtrees, (*_stack, path.resolve()))
@@ -268,16 +268,40 @@ def load_sequence(path: str | Path, overrides: list[str] | tuple[str, ...] = (),
         parsed = resolver.node(raw, ("subtrees", name))
         if parsed is not None:
             subtrees[name] = parsed
-    tree = resolver.node(head.tree, ("tree",))
+    tree = resolver.node(head.tree, ("tree",)) if "tree" in data else None
+    if task is not None:
+        names = task.names(scene)
+        _check_names(skills, subtrees, tree, names, errors, broken, resolver.complete)
+        for where, message in task.check(scene, skills, names):
+            errors.add(where, message)
     if errors.out:
         raise SequenceError(errors.out)
-    assert tree is not None
-    _check_names(head, skills, subtrees, tree, names, errors)
-    for where, message in task.check(scene, skills, names):
-        errors.add(where, message)
-    if errors.out:
-        raise SequenceError(errors.out)
+    assert tree is not None and task is not None
     return Sequence(path, head, skills, subtrees, tree, names, task, list(overrides))
+
+
+def _salvage(data: dict[str, Any]) -> tuple[SequenceHead, set[str]]:
+    """The parts of a head that failed validation that are valid on their own, for the later checks;
+    and the names of the skills that were not (their errors are already reported)."""
+    adapter = TypeAdapter(Skill)
+    skills, broken = {}, set()
+    raw_skills = data.get("skills")
+    for name, raw in (raw_skills.items() if isinstance(raw_skills, dict) else ()):
+        try:
+            skills[str(name)] = adapter.validate_python(raw)
+        except ValidationError:
+            broken.add(str(name))
+    try:
+        control = Control.model_validate(data.get("control", {}))
+    except ValidationError:
+        control = Control()
+    subtrees = data.get("subtrees")
+    sequence = data.get("sequence")
+    head = SequenceHead.model_construct(
+        sequence=sequence if isinstance(sequence, str) and sequence else "(invalid)",
+        scene=data.get("scene", {}), control=control, skills=skills,
+        subtrees=subtrees if isinstance(subtrees, dict) else {}, tree=data.get("tree"))
+    return head, broken
 
 
 def _scene_of(raw: Any, errors: _Errors) -> tuple[Task | None, Any]:
@@ -295,6 +319,9 @@ def _scene_of(raw: Any, errors: _Errors) -> tuple[Task | None, Any]:
         return task, task.scene_model.model_validate({"task": name, **raw})
     except ValidationError as error:
         errors.pydantic(error, ("scene",), extra=f"not a field of the {name} task's scene")
+    try:  # the task's default scene, so the names of skills and the tree can still be checked
+        return task, task.scene_model.model_validate({"task": name})
+    except ValidationError:
         return None, None
 
 
@@ -307,6 +334,7 @@ class _Resolver:
     skills: dict[str, Any]
     subtrees: dict[str, Node]
     stack: tuple[Path, ...]
+    complete: bool = True  # False once an include failed: its skills and subtrees are unknown here
 
     def node(self, raw: Any, where: tuple[Any, ...]) -> Node | None:
         if isinstance(raw, str):
@@ -327,8 +355,10 @@ class _Resolver:
                 self.errors.add(where + (kind,), "must be a non-empty list of tree nodes")
                 return None
             parsed = [self.node(c, where + (kind, i)) for i, c in enumerate(child)]
-            if any(p is None for p in parsed):
-                return None
+            if any(p is None for p in parsed):  # reported; the rest is still checked, at its own index
+                if all(p is None for p in parsed):
+                    return None
+                return NODE_KINDS[kind].model_construct(**{**fields, kind: parsed})
             fields[kind] = parsed
         elif kind in ("retry", "timeout"):
             parsed_child = self.node(child, where + (kind,))
@@ -349,14 +379,17 @@ class _Resolver:
         if target in self.stack:
             cycle = " -> ".join(p.name for p in (*self.stack, target))
             self.errors.add(where + ("include",), f"include cycle: {cycle}")
+            self.complete = False
             return None
         if not target.exists():
             self.errors.add(where + ("include",), f"no such file: {node.include}")
+            self.complete = False
             return None
         try:
             included = load_sequence(target, (), self.stack)
         except SequenceError as error:
             self.errors.out.extend(error.errors)
+            self.complete = False
             return None
         merges = (("skills", self.skills, included.skills), ("subtrees", self.subtrees, included.subtrees))
         for kind, mine, theirs in merges:
@@ -379,6 +412,8 @@ def _child_paths(node: Node, path: tuple[Any, ...]) -> list[tuple[Node, tuple[An
 
 def _references(node: Node, path: tuple[Any, ...] = ()) -> list[tuple[str, bool, tuple[Any, ...]]]:
     """(name, is_explicit_subtree, where) of every reference below node."""
+    if node is None:  # a node that failed to parse (its error is reported)
+        return []
     if isinstance(node, str):
         return [(node, False, path)]
     if isinstance(node, SubtreeNode):
@@ -386,8 +421,10 @@ def _references(node: Node, path: tuple[Any, ...] = ()) -> list[tuple[str, bool,
     return [ref for child, where in _child_paths(node, path) for ref in _references(child, where)]
 
 
-def _check_names(head: SequenceHead, skills: dict[str, Any], subtrees: dict[str, Node], tree: Node,
-                 names: PlantNames, errors: _Errors) -> None:
+def _check_names(skills: dict[str, Any], subtrees: dict[str, Node], tree: Node | None, names: PlantNames,
+                 errors: _Errors, broken: set[str], references_complete: bool) -> None:
+    """Names the schema cannot know. `broken` skills failed their schema (reported already) but exist;
+    when an include failed, references are not checked, since its names are unknown."""
     actuators, sensors, fingers = set(names.actuators), names.sensors, set(names.fingers)
 
     def check_actuators(items: Any, where: tuple[Any, ...]) -> None:
@@ -417,7 +454,9 @@ def _check_names(head: SequenceHead, skills: dict[str, Any], subtrees: dict[str,
                 missing = [d for p in skill.target_dims for d in fnmatch.filter(sensors, p) if d not in skill.target]
                 if missing:
                     errors.add(where + ("target",), f"no target value for {', '.join(missing)}")
-            if skill.target_from is not None and not isinstance(skills.get(skill.target_from), FunnelSpec):
+            if skill.target_from in broken:
+                pass
+            elif skill.target_from is not None and not isinstance(skills.get(skill.target_from), FunnelSpec):
                 funnels = [n for n, s in skills.items() if isinstance(s, FunnelSpec)]
                 errors.add(where + ("target_from",), f"{skill.target_from!r} is not a funnel skill"
                            f"{did_you_mean(skill.target_from, funnels)}")
@@ -437,10 +476,14 @@ def _check_names(head: SequenceHead, skills: dict[str, Any], subtrees: dict[str,
                 for i, finger in enumerate(getattr(skill, key) or []):
                     if finger not in fingers:
                         errors.add(where + (key, i), f"unknown finger {finger!r}{did_you_mean(finger, fingers)}")
-            if skill.error_below and not isinstance(skills.get(skill.error_below.skill), FunnelSpec):
+            if skill.error_below and skill.error_below.skill not in broken \
+                    and not isinstance(skills.get(skill.error_below.skill), FunnelSpec):
                 errors.add(where + ("error_below", "skill"), f"{skill.error_below.skill!r} is not a funnel skill")
-    for where, node in [(("tree",), tree)] + [(("subtrees", n), t) for n, t in subtrees.items()]:
+    roots = ([] if tree is None else [(("tree",), tree)]) + [(("subtrees", n), t) for n, t in subtrees.items()]
+    for where, node in roots if references_complete else []:
         for ref, explicit, ref_path in _references(node, where):
+            if ref in broken:
+                continue
             if explicit and ref not in subtrees:
                 errors.add(ref_path, f"unknown subtree {ref!r}{did_you_mean(ref, subtrees)}")
             elif not explicit and ref not in skills and ref not in subtrees:
