@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 from rich.progress import Progress
 
-from funnels.deformation import FreeGroup, FreeMotionModel, ModelFileError, fit_free_model
+from funnels.deformation import FreeGroup, FreeMotionModel, StaleFormatError, fit_free_model
 
 Sampler = Callable[[FreeGroup], Iterable[tuple[np.ndarray, np.ndarray]]]
 Samples = dict[FreeGroup, tuple[np.ndarray, np.ndarray]]
@@ -45,12 +45,12 @@ def calibrate(actuators: tuple[str, ...], sensors: tuple[str, ...], groups: list
     folder = cache_dir or default_cache_dir()
     path = cache_path(folder, fingerprint)
     if path.exists():
-        try:
+        try:  # a damaged or crafted entry is an error (ModelFileError, exit 2): it says to delete it
             model = FreeMotionModel.load(path, fingerprint=fingerprint)
             if model.sample_range is not None:
                 return model, {}
-        except ModelFileError:
-            pass  # unreadable or of an older format: made again below
+        except StaleFormatError:
+            pass  # of an older format: made again below
     stale = sorted(p.name for p in folder.glob("free-motion-*.npz")) if folder.exists() else []
     (say or (lambda line: print(line, file=sys.stderr, flush=True)))(
         f"calibrating the free-motion model ({sample_total(groups, sample_count)} free poses): "

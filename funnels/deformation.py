@@ -26,6 +26,10 @@ class ModelFileError(ValueError):
     """A saved model that cannot be used: corrupt, another version, or fitted on another plant."""
 
 
+class StaleFormatError(ModelFileError):
+    """A file of ours in another format version: a cache entry is simply made again."""
+
+
 @dataclass
 class MLP:
     """y = W3·tanh(W2·tanh(W1·x̂ + b1) + b2) + b3 on standardised input x̂ and output, as numpy arrays."""
@@ -206,22 +210,38 @@ class FreeMotionModel:
     @classmethod
     def load(cls, path: str | Path, fingerprint: str | None = None) -> FreeMotionModel:
         """Loads and checks a model; `fingerprint` refuses a model fitted on another plant."""
-        data = read_npz(path, "free_motion_model")
-        try:
-            model_print = str(data["fingerprint"])
-            if fingerprint is not None and model_print != fingerprint:
-                raise ModelFileError(f"{path}: free-motion model was fitted on plant {model_print}, "
-                                     f"this plant is {fingerprint}: recalibrate")
-            groups, nets = [], []
-            for g in range(int(data["n_groups"])):
-                groups.append(FreeGroup(tuple(data[f"g{g}_actuators"].tolist()), tuple(data[f"g{g}_sensors"].tolist())))
-                weights = [data[f"g{g}_w{k}"] for k in range(int(data[f"g{g}_n_weights"]))]
-                nets.append(MLP(weights, *(data[f"g{g}_{n}"] for n in ("x_mean", "x_std", "y_mean", "y_std"))))
-            return cls(tuple(data["actuators"].tolist()), tuple(data["sensors"].tolist()), groups, nets,
-                       data["constants"], model_print,
-                       (data["sample_lo"], data["sample_hi"]) if "sample_lo" in data else None)
-        except KeyError as missing:
-            raise ModelFileError(f"{path}: free-motion model lacks {missing}") from None
+        remedy = "delete it and the next run calibrates again"
+        check = FileCheck(path, read_npz(path, "free_motion_model", remedy), "free-motion model", remedy)
+        model_print = check.text("fingerprint")
+        if fingerprint is not None and model_print != fingerprint:
+            raise ModelFileError(f"{path}: free-motion model was fitted on plant {model_print}, "
+                                 f"this plant is {fingerprint}: recalibrate")
+        actuators, sensors = check.names("actuators"), check.names("sensors")
+        n_s = len(sensors)
+        groups, nets = [], []
+        for g in range(check.integer("n_groups", 0, 100)):
+            group = FreeGroup(check.names(f"g{g}_actuators"), check.names(f"g{g}_sensors"))
+            if not set(group.actuators) <= set(actuators) or not set(group.sensors) <= set(sensors):
+                raise check.fail(f"group {g} names actuators or sensors the model does not have")
+            n_in, n_out = len(group.actuators), len(group.sensors)
+            n_weights = check.integer(f"g{g}_n_weights", 2, 40)
+            if n_weights % 2:
+                raise check.fail(f"g{g}_n_weights must be even (a weight and a bias per layer)")
+            weights, width = [], n_in
+            for k in range(0, n_weights, 2):
+                rows = (check.get(f"g{g}_w{k}").shape or (0,))[0] if k < n_weights - 2 else n_out
+                weights.append(check.numbers(f"g{g}_w{k}", (rows, width)))
+                weights.append(check.numbers(f"g{g}_w{k + 1}", (rows,)))
+                width = rows
+            nets.append(MLP(weights, check.numbers(f"g{g}_x_mean", (n_in,)),
+                            check.numbers(f"g{g}_x_std", (n_in,), positive=True),
+                            check.numbers(f"g{g}_y_mean", (n_out,)),
+                            check.numbers(f"g{g}_y_std", (n_out,), positive=True)))
+            groups.append(group)
+        sample_range = None
+        if "sample_lo" in check.arrays:
+            sample_range = (check.numbers("sample_lo", (n_s,)), check.numbers("sample_hi", (n_s,)))
+        return cls(actuators, sensors, groups, nets, check.numbers("constants", (n_s,)), model_print, sample_range)
 
 
 @dataclass
@@ -315,17 +335,68 @@ def atomic_savez(path: str | Path, arrays: dict[str, np.ndarray]) -> None:
     atomic_write(path, lambda f: np.savez(f, **arrays))
 
 
-def read_npz(path: str | Path, kind: str) -> dict[str, np.ndarray]:
-    """Reads a versioned .npz of ours fully into memory, or raises ModelFileError saying why."""
+def read_npz(path: str | Path, kind: str, remedy: str = "") -> dict[str, np.ndarray]:
+    """Reads a versioned .npz of ours fully into memory, or raises ModelFileError saying why (and
+    `remedy`, what the user can do about it)."""
+    tail = f"; {remedy}" if remedy else ""
     try:
         with np.load(path, allow_pickle=False) as data:
             arrays = {k: data[k] for k in data.files}
     except FileNotFoundError:
         raise
     except Exception as error:  # zipfile.BadZipFile, EOFError, ValueError, OSError ...
-        raise ModelFileError(f"{path}: not a readable {kind} file ({type(error).__name__}: {error})") from None
-    if str(arrays.get("kind", "")) != kind:
-        raise ModelFileError(f"{path}: not a {kind} file")
-    if int(arrays.get("version", -1)) != FORMAT_VERSION:
-        raise ModelFileError(f"{path}: {kind} format version {arrays.get('version')}, expected {FORMAT_VERSION}")
+        raise ModelFileError(f"{path}: not a readable {kind} file ({type(error).__name__}: {error}){tail}") from None
+    if "kind" not in arrays or arrays["kind"].shape != () or str(arrays["kind"]) != kind:
+        raise ModelFileError(f"{path}: not a {kind} file{tail}")
+    version = arrays.get("version")
+    if version is None or version.shape != () or version.dtype.kind not in "iu":
+        raise ModelFileError(f"{path}: {kind} format version must be an integer, not {version!r}{tail}")
+    if int(version) != FORMAT_VERSION:
+        raise StaleFormatError(f"{path}: {kind} format version {int(version)}, expected {FORMAT_VERSION}{tail}")
     return arrays
+
+
+class FileCheck:
+    """Checks the arrays of one of our .npz files before anything uses them: a crafted or damaged
+    file is refused at load, naming the file, the array and what to do, never at the first lookup."""
+
+    def __init__(self, path: str | Path, arrays: dict[str, np.ndarray], what: str, remedy: str):
+        self.path, self.arrays, self.what, self.remedy = path, arrays, what, remedy
+
+    def fail(self, problem: str) -> ModelFileError:
+        return ModelFileError(f"{self.path}: {self.what}: {problem}; {self.remedy}")
+
+    def get(self, key: str) -> np.ndarray:
+        if key not in self.arrays:
+            raise self.fail(f"lacks the array {key!r}")
+        return self.arrays[key]
+
+    def names(self, key: str, length: int | None = None) -> tuple[str, ...]:
+        value = self.get(key)
+        if value.ndim != 1 or (value.size and value.dtype.kind != "U"):
+            raise self.fail(f"{key} must be a list of names, not {value.dtype} of shape {value.shape}")
+        if length is not None and len(value) != length:
+            raise self.fail(f"{key} has {len(value)} names, expected {length}")
+        return tuple(str(v) for v in value.tolist())
+
+    def text(self, key: str) -> str:
+        value = self.get(key)
+        if value.shape != () or value.dtype.kind != "U":
+            raise self.fail(f"{key} must be a string")
+        return str(value)
+
+    def integer(self, key: str, low: int = 0, high: int = 1000) -> int:
+        value = self.get(key)
+        if value.shape != () or value.dtype.kind not in "iu" or not low <= int(value) <= high:
+            raise self.fail(f"{key} must be an integer from {low} to {high}, not {value!r}")
+        return int(value)
+
+    def numbers(self, key: str, shape: tuple[int, ...], positive: bool = False) -> np.ndarray:
+        value = self.get(key)
+        if value.dtype.kind not in "iuf" or value.shape != shape:
+            raise self.fail(f"{key} must be numbers of shape {shape}, not {value.dtype} of shape {value.shape}")
+        if not np.all(np.isfinite(value)):
+            raise self.fail(f"{key} holds non-finite values (NaN or infinity)")
+        if positive and not np.all(value > 0):
+            raise self.fail(f"{key} must be positive everywhere")
+        return value.astype(float)

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial import cKDTree
 
-from funnels.deformation import ModelFileError, Normaliser, atomic_savez, read_npz
+from funnels.deformation import FileCheck, Normaliser, atomic_savez, read_npz
 
 KIND = "funnel_memory"
 EXACT_BELOW = 2000  # up to this many tuples the lookup computes every distance
@@ -146,29 +146,27 @@ class FunnelMemory:
     def load(cls, path: str | Path, sensors: tuple[str, ...] | None = None,
              actuators: tuple[str, ...] | None = None, fingerprint: str | None = None) -> FunnelMemory:
         """Loads and validates; a corrupt or mismatched file is an error, never silently replaced."""
-        data = read_npz(path, KIND)
-        try:
-            memory = cls(tuple(data["sensors"].tolist()), tuple(data["actuators"].tolist()),
-                         Normaliser(data["lo"], data["hi"]), data["s"], data["ds"], data["J"],
-                         list(data["skill"].tolist()),
-                         {str(n): data[f"target:{n}"] for n in data["target_names"].tolist()},
-                         str(data["fingerprint"]))
-            if "start_names" in data:  # files written before target_mode: change existed lack it
-                memory.demo_starts = {str(n): data[f"start:{n}"] for n in data["start_names"].tolist()}
-            if "normaliser_fallback" in data:
-                memory.normaliser_fallback = [str(n) for n in data["normaliser_fallback"].tolist()]
-        except KeyError as missing:
-            raise ModelFileError(f"{path}: funnel memory lacks {missing}") from None
-        n, n_s, n_a = len(memory.s), len(memory.sensors), len(memory.actuators)
-        if memory.ds.shape != (n, n_s) or memory.J.shape != (n, n_s, n_a) or len(memory.skill) != n \
-                or memory.s.shape != (n, n_s) or memory.normaliser.lo.shape != (n_s,):
-            raise ModelFileError(f"{path}: funnel memory arrays disagree in shape")
-        if not all(np.all(np.isfinite(x)) for x in (memory.s, memory.ds, memory.J)):
-            raise ModelFileError(f"{path}: funnel memory holds non-finite values")
+        remedy = "delete it, or run with --fresh, to learn the funnel again"
+        check = FileCheck(path, read_npz(path, KIND, remedy), "funnel memory", remedy)
+        names, acts = check.names("sensors"), check.names("actuators")
+        n_s, n_a = len(names), len(acts)
+        skill = check.names("skill")
+        n = len(skill)
+        lo, hi = check.numbers("lo", (n_s,)), check.numbers("hi", (n_s,))
+        if not np.all(hi > lo):
+            raise check.fail("the normaliser's hi must exceed its lo on every sensor")
+        memory = cls(names, acts, Normaliser(lo, hi), check.numbers("s", (n, n_s)), check.numbers("ds", (n, n_s)),
+                     check.numbers("J", (n, n_s, n_a)), list(skill),
+                     {t: check.numbers(f"target:{t}", (n_s,)) for t in check.names("target_names")},
+                     check.text("fingerprint"))
+        if "start_names" in check.arrays:  # files written before target_mode: change existed lack it
+            memory.demo_starts = {t: check.numbers(f"start:{t}", (n_s,)) for t in check.names("start_names")}
+        if "normaliser_fallback" in check.arrays:
+            memory.normaliser_fallback = list(check.names("normaliser_fallback"))
         if sensors is not None and memory.sensors != tuple(sensors):
-            raise ModelFileError(f"{path}: memory was made for other sensors than this plant's")
+            raise check.fail("it was made for other sensors than this plant's")
         if actuators is not None and memory.actuators != tuple(actuators):
-            raise ModelFileError(f"{path}: memory was made for other actuators than this plant's")
+            raise check.fail("it was made for other actuators than this plant's")
         if fingerprint is not None and memory.fingerprint and memory.fingerprint != fingerprint:
-            raise ModelFileError(f"{path}: memory was made on plant {memory.fingerprint}, this is {fingerprint}")
+            raise check.fail(f"it was made on plant {memory.fingerprint}, this is {fingerprint}")
         return memory

@@ -1,5 +1,7 @@
 """The control core on analytic plants: Jacobians, the free model, the funnel loop, the memory."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -496,3 +498,73 @@ def test_a_reused_jacobian_that_only_rounds_the_error_down_is_followed_by_a_prob
     controller, _ = run(plant, skill, memory=memory, normaliser=normaliser)
     assert controller.status is Status.SUCCESS, controller.reason
     assert controller.jacobians_reused == 1 and controller.jacobians_probed == 1
+
+
+def _rewrite_npz(path: Path, change) -> None:
+    with np.load(path, allow_pickle=False) as data:
+        arrays = {k: data[k] for k in data.files}
+    change(arrays)
+    np.savez(path, **arrays)
+
+
+CRAFTED_MEMORIES = {
+    "a string version": lambda a: a.update(version=np.array("1")),
+    "NaN bounds": lambda a: a["lo"].__setitem__(0, np.nan),
+    "hi below lo": lambda a: a.update(hi=a["lo"] - 1.0),
+    "a Jacobian of the wrong shape": lambda a: a.update(J=a["J"][:, :, :1]),
+    "sensors as a matrix": lambda a: a.update(sensors=np.array([["x", "y"], ["z", "w"]])),
+    "a target of the wrong length": lambda a: a.update({"target_names": np.array(["reach"]),
+                                                        "target:reach": np.zeros(2)}),
+    "numbers for skill names": lambda a: a.update(skill=np.arange(len(a["skill"]))),
+    "a missing array": lambda a: a.pop("ds"),
+}
+
+
+@pytest.mark.parametrize("craft", CRAFTED_MEMORIES, ids=lambda k: k.replace(" ", "-"))
+def test_a_crafted_memory_file_exits_2_before_the_run_naming_the_file_and_the_fix(craft, tmp_path, capsys):
+    from funnels.cli import main
+
+    sequence = tmp_path / "linear_demo.yaml"
+    sequence.write_text((Path(__file__).parents[1] / "sequences" / "linear_demo.yaml").read_text())
+    assert main(["run", str(sequence), "--no-live"]) == 0
+    memory = tmp_path / "memories" / "linear_demo.reach.npz"
+    _rewrite_npz(memory, CRAFTED_MEMORIES[craft])
+    capsys.readouterr()
+    report = tmp_path / "r.json"
+    assert main(["run", str(sequence), "--no-live", "--report", str(report)]) == 2
+    err = capsys.readouterr().err
+    assert str(memory) in err and "delete it, or run with --fresh" in err, err
+    assert not report.exists() and not list(tmp_path.rglob("*.tmp"))
+
+
+CRAFTED_MODELS = {
+    "a string version": lambda a: a.update(version=np.array("1")),
+    "a NaN weight": lambda a: a["g0_w0"].__setitem__((0, 0), np.nan),
+    "a first layer of the wrong width": lambda a: a.update(g0_w0=np.zeros((5, 3))),
+    "a zero standard deviation": lambda a: a.update(g0_x_std=np.zeros_like(a["g0_x_std"])),
+    "a text group count": lambda a: a.update(n_groups=np.array("one")),
+    "a group naming another sensor": lambda a: a.update(g0_sensors=np.array(["elsewhere"])),
+}
+
+
+@pytest.mark.parametrize("craft", CRAFTED_MODELS, ids=lambda k: k.replace(" ", "-"))
+def test_a_crafted_calibration_is_refused_naming_the_file_and_an_old_format_is_remade(craft, tmp_path):
+    from funnels.calibration import cache_path, calibrate
+
+    calls = []
+
+    def sample(g):
+        calls.append(g)
+        return [(np.array([x]), np.array([np.tanh(x)])) for x in np.linspace(0, 1, 9)]
+
+    args = (("a0",), ("s0",), [FreeGroup(("a0",), ("s0",))], sample, lambda g: 9, "hand-A", tmp_path, False)
+    model, _ = calibrate(*args, say=lambda line: None)
+    path = cache_path(tmp_path, "hand-A")
+    _rewrite_npz(path, CRAFTED_MODELS[craft])
+    with pytest.raises(ModelFileError, match="delete it and the next run calibrates again") as refused:
+        calibrate(*args, say=lambda line: None)
+    assert str(path) in str(refused.value) and len(calls) == 1
+    _rewrite_npz(path, lambda a: a.update(version=np.array(0)))  # an older format: a cache entry, made again
+    again, _ = calibrate(*args, say=lambda line: None)
+    assert len(calls) == 2
+    np.testing.assert_allclose(again.predict(np.array([0.5])), model.predict(np.array([0.5])))
