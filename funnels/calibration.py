@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import sys
+import time
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
@@ -57,14 +58,21 @@ def calibrate(actuators: tuple[str, ...], sensors: tuple[str, ...], groups: list
         + (f"the {len(stale)} cached model(s) in {folder} were made for another hand or code" if stale
            else f"none cached in {folder}"))
     samples: dict[FreeGroup, tuple[np.ndarray, np.ndarray]] = {}
-    with Progress(disable=not show_progress, transient=True) as progress:
+    bar = show_progress and sys.stderr.isatty()  # a bar on a terminal; one line per stage otherwise
+    stage = (say or (lambda line: print(line, file=sys.stderr, flush=True))) if not bar else (lambda line: None)
+    started = time.perf_counter()
+    with Progress(disable=not bar, transient=True) as progress:
         task = progress.add_task("calibrating free motion", total=sum(sample_count(g) for g in groups))
-        for group in groups:
+        for k, group in enumerate(groups, start=1):
             rows = []
             for pair in sample(group):
                 rows.append(pair)
                 progress.advance(task)
             samples[group] = (np.array([a for a, _ in rows]), np.array([s for _, s in rows]))
+            stage(f"calibration {k}/{len(groups) + 1}: sampled {', '.join(group.actuators)} ({len(rows)} poses, "
+                  f"{time.perf_counter() - started:.0f} s)")
     model = fit_free_model(actuators, sensors, groups, samples, fingerprint, hidden)
     model.save(path)
+    stage(f"calibration {len(groups) + 1}/{len(groups) + 1}: fitted the free-motion model, cached in {path} "
+          f"({time.perf_counter() - started:.0f} s)")
     return model, samples

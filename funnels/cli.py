@@ -9,14 +9,13 @@ from __future__ import annotations
 import argparse
 import json
 import shutil
-import signal
 import subprocess
 import sys
 from pathlib import Path
-from types import FrameType
 
 from funnels.deformation import ModelFileError
 from funnels.files import atomic_write, atomic_write_text
+from funnels.interrupt import Sigint
 from funnels.plant import PlantFault
 from funnels.tree.build import describe_tree
 from funnels.tree.loader import SequenceError, load_sequence
@@ -145,18 +144,11 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"{args.file}: scene.task: --record needs frames, and the {sequence.task.name} task cannot render",
               file=sys.stderr)
         return EXIT_BAD_INPUT
-    interrupted = {"flag": False}
-
-    def on_sigint(signum: int, frame: FrameType | None) -> None:
-        interrupted["flag"] = True
-
-    previous = signal.signal(signal.SIGINT, on_sigint)
-    try:
+    with Sigint() as sigint:  # Ctrl-C: a clean stop at the next tick; at once before the tree runs
         options = _options(args, log=args.log, report=args.report, live=not args.no_live, fresh=args.fresh,
-                           frozen=args.frozen, record=args.record, should_stop=lambda: interrupted["flag"])
+                           frozen=args.frozen, record=args.record, should_stop=sigint.requested,
+                           defer_interrupts=sigint.deferring)
         report = run_sequence(sequence, options)
-    finally:
-        signal.signal(signal.SIGINT, previous)
     summary = {k: report[k] for k in ("sequence", "status", "reason", "ticks", "sim_time_s", "wall_time_s")}
     print(json.dumps(summary))
     if report["status"] == "INTERRUPTED":
@@ -396,7 +388,11 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        return args.run(args)
+        with Sigint():  # outside a run's tick loop a Ctrl-C ends the command at once (run: see cmd_run)
+            return args.run(args)
+    except KeyboardInterrupt:
+        print(f"funnels {args.command}: interrupted (SIGINT); nothing half-written is left", file=sys.stderr)
+        return EXIT_INTERRUPTED
     except SequenceError as error:
         print(error, file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -14,9 +14,9 @@ import io
 import itertools
 import json
 import random
+import signal
 import tempfile
-from collections.abc import Callable, Iterable
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Callable
 from dataclasses import dataclass
 from multiprocessing import get_context
 from pathlib import Path
@@ -74,7 +74,7 @@ def _run(file: Path, overrides: tuple[str, ...], seed: int, cache_dir: Path | No
     sequence = load_sequence(file, [*overrides, f"skills.{name}.memory={memory}"])
     with tempfile.TemporaryDirectory() as tmp:
         log = Path(tmp) / "run.jsonl"
-        report = run_sequence(sequence, RunOptions(seed=seed, cache_dir=cache_dir, frozen=frozen, log=log,
+        report = _run_sequence(sequence, RunOptions(seed=seed, cache_dir=cache_dir, frozen=frozen, log=log,
                                                    echo=lambda line: None))
         records = [json.loads(line) for line in log.read_text().splitlines()]
     ticks = [r for r in records if r["record"] == "tick" and r.get("active") == name]
@@ -92,25 +92,47 @@ def _run(file: Path, overrides: tuple[str, ...], seed: int, cache_dir: Path | No
     }
 
 
+def _run_sequence(sequence: Any, options: RunOptions) -> dict[str, Any]:
+    """run_sequence, but a Ctrl-C (which the executor turns into an INTERRUPTED report) stops the
+    whole experiment instead of going on to the next variation."""
+    report = run_sequence(sequence, options)
+    if report["status"] == "INTERRUPTED":
+        raise KeyboardInterrupt
+    return report
+
+
 def map_jobs(worker: Callable[[Any], T], jobs: list[Any], workers: int,
              progress: Callable[[int, int], None] | None = None) -> list[T]:
-    """`worker` over `jobs`, in order, in this process or in `workers` spawned ones (same results)."""
-    results: list[T] = []
+    """`worker` over `jobs`, in order, in this process or in `workers` spawned ones (same results).
+
+    The workers ignore SIGINT: a Ctrl-C reaches the parent, which terminates them and re-raises, so
+    the command ends at once with no stray processes and no half-written outputs.
+    """
     if workers <= 1:
-        outcomes: Iterable[T] = (worker(job) for job in jobs)
-        pool = None
-    else:
-        pool = ProcessPoolExecutor(workers, mp_context=get_context("spawn"))
-        outcomes = pool.map(worker, jobs)
+        results: list[T] = []
+        for k, job in enumerate(jobs):
+            results.append(worker(job))
+            if progress:
+                progress(k + 1, len(jobs))
+        return results
+    pool = get_context("spawn").Pool(workers, initializer=_ignore_sigint)
     try:
-        for k, result in enumerate(outcomes):
+        results = []
+        for k, result in enumerate(pool.imap(worker, jobs)):
             results.append(result)
             if progress:
                 progress(k + 1, len(jobs))
+        pool.close()
+    except BaseException:
+        pool.terminate()
+        raise
     finally:
-        if pool is not None:
-            pool.shutdown()
+        pool.join()
     return results
+
+
+def _ignore_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _worker(job: tuple[str, tuple[str, ...], int, str | None, str]) -> dict[str, Any]:
@@ -239,7 +261,7 @@ def _robust_job(job: tuple[str, int, str | None, str, tuple[str, ...]]) -> list[
     sequence = load_sequence(Path(file), [*overrides, f"scene.cube_offset_m=[{ox + x}, {oy + y}, {oz}]",
                                           "scene.start_jitter_m=0",  # the sweep's own perturbation only
                                           f"scene.cube_yaw_deg={base.head.scene.cube_yaw_deg + yaw}", *memories])
-    report = run_sequence(sequence, RunOptions(seed=seed, cache_dir=Path(cache) if cache else None, fresh=True,
+    report = _run_sequence(sequence, RunOptions(seed=seed, cache_dir=Path(cache) if cache else None, fresh=True,
                                                echo=lambda line: None))
     rows = []
     for skill in report["skills"] or [{"name": "-", "status": report["status"], "reason": report["reason"]}]:
@@ -308,7 +330,7 @@ def _slide_job(job: tuple[str, str, int, str | None, str, bool]) -> dict[str, An
                                           *(f"skills.{n}.memory={memory}" for n, s in
                                             load_sequence(Path(file)).skills.items()
                                             if isinstance(s, FunnelSpec) and s.target_from is None)])
-    report = run_sequence(sequence, RunOptions(seed=seed, cache_dir=Path(cache) if cache else None, frozen=True,
+    report = _run_sequence(sequence, RunOptions(seed=seed, cache_dir=Path(cache) if cache else None, frozen=True,
                                                echo=lambda line: None))
     probed = {s["name"]: s.get("jacobians_probed") for s in report["skills"]}
     return {"object": obj, "sequence": sequence.name, "feedback": feedback,

@@ -32,24 +32,3 @@ def atomic_write(path: str | Path, write: Callable[[BinaryIO], None]) -> None:
 
 def atomic_write_text(path: str | Path, text: str) -> None:
     atomic_write(path, lambda f: f.write(text.encode()))
-
-
-class AtomicTextStream:
-    """Text written line by line to a temporary file beside `path`; `commit` renames it over `path`.
-
-    For a log that grows during a run: readers see the previous log or the complete new one.
-    """
-
-    def __init__(self, path: str | Path):
-        self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        fd, self._tmp = tempfile.mkstemp(dir=self.path.parent, prefix=f".{self.path.name}.", suffix=".tmp")
-        self._file = os.fdopen(fd, "w")
-
-    def write(self, text: str) -> None:
-        self._file.write(text)
-
-    def commit(self) -> None:
-        self._file.close()
-        os.chmod(self._tmp, 0o666 & ~_umask())
-        os.replace(self._tmp, self.path)

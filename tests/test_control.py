@@ -438,8 +438,11 @@ def test_calibration_is_cached_by_fingerprint_and_a_stale_cache_is_remade_with_a
     calibrate(*args, "hand-A", tmp_path, False, say=said.append)
     calibrate(*args, "hand-A", tmp_path, False, say=said.append)
     assert len(calls) == 1 and "none cached" in said[0]  # the second came from the cache
+    # no terminal: one line a stage (a bar only on a terminal)
+    assert said[1].startswith("calibration 1/2: sampled a0 (9 poses") and said[2].startswith("calibration 2/2: fitted")
+    assert len(said) == 3
     calibrate(*args, "hand-B", tmp_path, False, say=said.append)
-    assert len(calls) == 2 and "made for another hand or code" in said[1]
+    assert len(calls) == 2 and "made for another hand or code" in said[3]
 
 
 def test_the_hands_calibration_fingerprint_covers_its_code_grid_settle_time_and_network(monkeypatch):

@@ -25,8 +25,9 @@ import numpy as np
 import py_trees
 from py_trees.common import Status
 
+from funnels.deformation import ModelFileError
 from funnels.demo import target_from_demonstration
-from funnels.files import AtomicTextStream, atomic_write_text
+from funnels.files import atomic_write_text
 from funnels.images import save_gif
 from funnels.memory import FunnelMemory
 from funnels.plant import PlantFault
@@ -52,6 +53,7 @@ class RunOptions:
     cache_dir: Path | None = None
     echo: Callable[[str], None] = field(default=lambda line: print(line, flush=True))
     should_stop: Callable[[], bool] = lambda: False
+    defer_interrupts: Callable[[], contextlib.AbstractContextManager[None]] = contextlib.nullcontext  # Sigint.deferring
     on_view: Callable[[int, str], None] | None = None  # receives the tree exactly as the live view draws it
 
 
@@ -124,19 +126,20 @@ def _describe(demo: Any) -> str:
 
 
 class _LogWriter:
-    """JSON Lines, one record a line, in place only when the run ends (atomically)."""
+    """JSON Lines, one record a line, kept in memory and written atomically when the run ends: a run
+    stopped by anything (a second Ctrl-C included) leaves the previous log or none, never half a one."""
 
     def __init__(self, path: Path | None):
-        self._stream = AtomicTextStream(path) if path is not None else None
+        self._path = path
+        self._lines: list[str] = []
 
     def write(self, record: dict[str, Any]) -> None:
-        if self._stream is not None:
-            self._stream.write(json.dumps(record, separators=(",", ":")) + "\n")
+        if self._path is not None:
+            self._lines.append(json.dumps(record, separators=(",", ":")) + "\n")
 
     def close(self) -> None:
-        if self._stream is not None:
-            self._stream.commit()
-            self._stream = None
+        if self._path is not None:
+            atomic_write_text(self._path, "".join(self._lines))
 
 
 def run_sequence(sequence: Sequence, options: RunOptions, rig: Rig | None = None) -> dict[str, Any]:
@@ -149,6 +152,14 @@ def run_sequence(sequence: Sequence, options: RunOptions, rig: Rig | None = None
     except PlantFault as fault:  # the scene itself failed: the grasp did not hold the cube
         return _failed_before_the_tree(sequence, options, wall_start, f"plant fault while forming the scene: "
                                                                       f"{fault.reason}")
+    except KeyboardInterrupt:
+        return _failed_before_the_tree(sequence, options, wall_start, "interrupted (SIGINT) while forming the "
+                                       "scene (calibration included)", "INTERRUPTED")
+    except ModelFileError:
+        raise  # bad input (a crafted calibration): exit 2, nothing written
+    except Exception as error:
+        return _failed_before_the_tree(sequence, options, wall_start, f"while forming the scene: "
+                                       f"{type(error).__name__}: {error}", "ERROR")
     try:
         return _run(sequence, options, rig, wall_start)
     finally:
@@ -157,14 +168,15 @@ def run_sequence(sequence: Sequence, options: RunOptions, rig: Rig | None = None
 
 
 def _failed_before_the_tree(sequence: Sequence, options: RunOptions, wall_start: float,
-                            reason: str) -> dict[str, Any]:
-    """FAILURE with its reason, a log and a report as every run leaves them, but no tick run."""
-    report = {"sequence": sequence.name, "status": "FAILURE", "reason": reason, "seed": options.seed, "ticks": 0,
+                            reason: str, status: str = "FAILURE") -> dict[str, Any]:
+    """FAILURE (or ERROR, INTERRUPTED) with its reason, a log and a report as every run leaves them,
+    but no tick run."""
+    report = {"sequence": sequence.name, "status": status, "reason": reason, "seed": options.seed, "ticks": 0,
               "sim_time_s": 0.0, "wall_time_s": round(time.perf_counter() - wall_start, 2),
               "demonstrations_recorded": [], "overrides": sequence.overrides, "skills": []}
     log = _LogWriter(options.log)
     log.write({"record": "tree", "sequence": sequence.name, "seed": options.seed, "nodes": []})
-    log.write({"record": "end", "status": "FAILURE", "reason": reason, "ticks": 0})
+    log.write({"record": "end", "status": status, "reason": reason, "ticks": 0})
     log.close()
     if options.report is not None:
         atomic_write_text(options.report, json.dumps(report, indent=2) + "\n")
@@ -179,6 +191,14 @@ def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -
         memories, recorded = prepare_memories(sequence, rig, options, provenance=provenance)
     except PlantFault as fault:
         return _failed_before_the_tree(sequence, options, wall_start, f"plant fault: {fault.reason}")
+    except KeyboardInterrupt:
+        return _failed_before_the_tree(sequence, options, wall_start, "interrupted (SIGINT) while recording "
+                                       "the demonstrations; nothing stored", "INTERRUPTED")
+    except ModelFileError:
+        raise  # bad input (a crafted memory): exit 2, nothing written
+    except Exception as error:
+        return _failed_before_the_tree(sequence, options, wall_start, f"while preparing the memories: "
+                                       f"{type(error).__name__}: {error}", "ERROR")
     skills = {name: funnel_skill(name, spec, sequence, memories[name].targets.get(spec.target_from or name),
                                  memories[name].demo_starts.get(spec.target_from or name))
               for name, spec in sequence.skills.items() if isinstance(spec, FunnelSpec)}
@@ -190,50 +210,56 @@ def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -
     log.write({"record": "tree", "sequence": sequence.name, "seed": options.seed, "nodes": tree_record})
     frames: list[np.ndarray] = []
     period = 1.0 / control.rate_hz
-    status, reason, tick = "RUNNING", "", 0
     view = _View(options, tree_record)
     names_by_id = {info.id: info.name for info, _ in ordered}
     seen_events: dict[int, int] = {}
+    status, reason, tick, kept = "RUNNING", "", 0, True
     try:
-        for tick in range(1, control.max_ticks + 1):
-            if options.should_stop():
+        with options.defer_interrupts():  # the first Ctrl-C is read before the next tick
+            for tick in range(1, control.max_ticks + 1):
+                if options.should_stop():
+                    root.stop(Status.INVALID)
+                    status, reason, tick = "INTERRUPTED", "interrupted (SIGINT)", tick - 1
+                    break
+                rig.clock = tick
+                root.tick_once()
+                states = {info.id: NodeState(b.status.value, b.feedback_message) for info, b in ordered}
+                record = _tick_record(tick, tick * period, states, builder, rig, seen_events)
+                log.write(record)
+                if rig.observe is not None:
+                    rig.observe(record, frozenset(names_by_id[k] for k, v in states.items() if v.status == "RUNNING"))
+                view.show(tick, states, builder)
+                if options.record is not None and rig.frame is not None:
+                    frames.append(rig.frame(*RECORD_SIZE))
+                if root.status != Status.RUNNING:
+                    status = root.status.value
+                    reason = root.feedback_message or _last_reason(builder)
+                    break
+                try:
+                    rig.plant.advance(period)
+                except PlantFault as fault:
+                    root.stop(Status.INVALID)
+                    status, reason = "FAILURE", f"plant fault: {fault.reason}"
+                    _mark_running(builder, reason)
+                    break
+            else:
                 root.stop(Status.INVALID)
-                status, reason, tick = "INTERRUPTED", "interrupted (SIGINT)", tick - 1
-                break
-            rig.clock = tick
-            root.tick_once()
-            states = {info.id: NodeState(b.status.value, b.feedback_message) for info, b in ordered}
-            record = _tick_record(tick, tick * period, states, builder, rig, seen_events)
-            log.write(record)
-            if rig.observe is not None:
-                rig.observe(record, frozenset(names_by_id[k] for k, v in states.items() if v.status == "RUNNING"))
-            view.show(tick, states, builder)
-            if options.record is not None and rig.frame is not None:
-                frames.append(rig.frame(*RECORD_SIZE))
-            if root.status != Status.RUNNING:
-                status = root.status.value
-                reason = root.feedback_message or _last_reason(builder)
-                break
-            try:
-                rig.plant.advance(period)
-            except PlantFault as fault:
-                root.stop(Status.INVALID)
-                status, reason = "FAILURE", f"plant fault: {fault.reason}"
-                _mark_running(builder, reason)
-                break
-        else:
-            root.stop(Status.INVALID)
-            status, reason = "FAILURE", f"tick limit {control.max_ticks} reached"
+                status, reason = "FAILURE", f"tick limit {control.max_ticks} reached"
     except Exception as error:  # a bug, or a plant that broke in a way it did not report: the run still
-        status, reason = "ERROR", f"{type(error).__name__}: {error}"  # leaves its log and its report
+        status, reason, kept = "ERROR", f"{type(error).__name__}: {error}", False  # leaves its log and report
         with contextlib.suppress(Exception):
             root.stop(Status.INVALID)
         _mark_running(builder, reason, "ERROR")
+    except KeyboardInterrupt:  # a second Ctrl-C (or one nobody deferred): at once, mid-tick, so a
+        # funnel may be half-updated and its memory is not kept
+        status, reason, kept = "INTERRUPTED", "interrupted (SIGINT) mid-tick: no memory kept", False
+        with contextlib.suppress(Exception):
+            root.stop(Status.INVALID)
     finally:
         view.close()
     if status == "INTERRUPTED":
         _mark_running(builder, "interrupted (SIGINT)", "INTERRUPTED")
-    if not options.frozen and status != "ERROR":  # a funnel learnt in a broken run is not kept
+    if not options.frozen and kept:  # a funnel learnt in a broken run is not kept
         for name, memory in memories.items():
             if not sequence.skills[name].target_from:
                 memory.save(sequence.memory_path(name))
