@@ -305,8 +305,10 @@ def summarise(log: RunLog) -> str:
         if not seen:
             lines.append(f"  {node['name']:<16} [{node['kind']}] never ran")
             continue
-        lines.append(f"  {node['name']:<16} [{node['kind']}] ran {ran} ticks; last: {seen[-1]['status']} "
-                     f"{seen[-1]['message']}")
+        last = f"last: {seen[-1]['status']} {seen[-1]['message']}"
+        if history[-1]["status"] == "RUNNING" and log.end:  # it was running when the run stopped: say why
+            last = f"stopped while RUNNING ({seen[-1]['message']}): {log.end['status']}, {log.end['reason']}"
+        lines.append(f"  {node['name']:<16} [{node['kind']}] ran {ran} ticks; {last}")
     jacobians = [e for t in log.ticks for e in t["events"] if e["kind"] in ("probed", "reused")]
     lines.append(f"jacobian events: {sum(e['kind'] == 'probed' for e in jacobians)} probed, "
                  f"{sum(e['kind'] == 'reused' for e in jacobians)} reused")

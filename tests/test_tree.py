@@ -400,3 +400,59 @@ def test_an_exception_mid_run_still_leaves_the_log_and_an_error_report_and_no_te
     assert end["record"] == "end" and end["status"] == "ERROR"
     assert sorted(p.name for p in out.iterdir()) == ["l.jsonl", "r.json"]  # nothing half-written
     assert not (tmp_path / "memories").exists()  # a broken run keeps no funnel
+
+
+def test_the_live_view_colours_each_status_as_py_trees_unicode_tree_does():
+    from py_trees import console, display
+    from py_trees.common import Status
+
+    from funnels.tree.status import STATUS_COLOURS, SYMBOLS, coloured
+
+    for status in ("SUCCESS", "FAILURE", "INVALID", "RUNNING"):
+        assert display.unicode_symbols[Status(status)].startswith(getattr(console, STATUS_COLOURS[status]))
+    view = "\n".join(f"{'    ' * (k % 2)}{symbol} node{k} [funnel] — {SYMBOLS['unicode']['RUNNING']} in a message"
+                     for k, symbol in enumerate(SYMBOLS["unicode"].values()))
+    text = coloured(view)
+    styled = {text.plain[span.start:span.end].strip(): span.style for span in text.spans}
+    assert styled == {symbol: STATUS_COLOURS[status] for status, symbol in SYMBOLS["unicode"].items()}
+
+
+def test_a_plant_fault_mid_run_shows_in_the_progress_lines_and_in_inspect(tmp_path, capsys):
+    from funnels.plant import PlantFault
+    from funnels.tree.rig import build_rig
+
+    path = write(tmp_path, {"reach": REACH}, "reach")
+    sequence = load_sequence(path)
+    rig = build_rig(sequence, seed=0)
+    advance = rig.plant.advance
+
+    def drops(seconds):
+        advance(seconds)
+        if rig.plant.time_s > 1.0:
+            raise PlantFault("the cube fell off the palm")
+
+    rig.plant.advance = drops
+    lines: list[str] = []
+    log = tmp_path / "l.jsonl"
+    report = run_sequence(sequence, RunOptions(echo=lines.append, log=log), rig=rig)
+    assert report["status"] == "FAILURE" and lines[-1] == "run ended: FAILURE — plant fault: the cube fell off the palm"
+    assert main(["inspect", str(log)]) == 0
+    out = capsys.readouterr().out
+    reach = next(line for line in out.splitlines() if line.strip().startswith("reach"))
+    assert "stopped while RUNNING" in reach and "plant fault: the cube fell off the palm" in reach, out
+
+
+BAD_LOG_LINES = ['{"record": "tick", "nodes": []}', '{"record": "tree"}', '[1, 2]', '{"record": "tick", "tick": 1, '
+                 '"nodes": [{"id": "0", "status": "DONE", "message": ""}]}', '{"record": "end", "status": "x"}']
+
+
+@pytest.mark.parametrize("bad", BAD_LOG_LINES)
+def test_inspect_names_the_line_of_a_log_record_it_cannot_read(bad, tmp_path, capsys):
+    log = tmp_path / "l.jsonl"
+    run(write(tmp_path, {"reach": REACH}, "reach"), log=log, frozen=True)
+    lines = log.read_text().splitlines()
+    lines.insert(2, bad)
+    log.write_text("\n".join(lines) + "\n")
+    assert main(["inspect", str(log)]) == 2
+    err = capsys.readouterr().err
+    assert f"{log}:3:" in err and "Traceback" not in err, err

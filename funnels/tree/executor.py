@@ -36,7 +36,7 @@ from funnels.tree.leaves import Execution, FunnelLeaf
 from funnels.tree.loader import Sequence
 from funnels.tree.rig import Rig, build_rig
 from funnels.tree.schema import FunnelSpec
-from funnels.tree.status import NodeState, render_tree
+from funnels.tree.status import NodeState, coloured, render_tree
 
 RECORD_SIZE = (320, 240)  # `--record` frames, pixels
 
@@ -257,6 +257,7 @@ def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -
             root.stop(Status.INVALID)
     finally:
         view.close()
+    view.finish(status, reason)
     if status == "INTERRUPTED":
         _mark_running(builder, "interrupted (SIGINT)", "INTERRUPTED")
     if not options.frozen and kept:  # a funnel learnt in a broken run is not kept
@@ -380,9 +381,7 @@ class _View:
         if self.on_view is not None:
             self.on_view(tick, view)
         if self.live is not None:
-            from rich.text import Text
-
-            self.live.update(Text(view))
+            self.live.update(coloured(view))
             return
         for leaf in builder.leaves:
             info = builder.nodes[id(leaf)]
@@ -395,3 +394,7 @@ class _View:
     def close(self) -> None:
         if self.live is not None:
             self.live.stop()
+
+    def finish(self, status: str, reason: str) -> None:
+        """The run's end, and why: a plant fault or a tick limit shows here, not only in the report."""
+        self.echo(f"run ended: {status} — {reason}")

@@ -8,6 +8,7 @@ any tick can be drawn again exactly as it was shown.
 from __future__ import annotations
 
 import json
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -16,6 +17,12 @@ SYMBOLS = {
     "unicode": {"SUCCESS": "✔", "FAILURE": "✘", "RUNNING": "●", "INVALID": "·", "INTERRUPTED": "■"},
     "ascii": {"SUCCESS": "+", "FAILURE": "x", "RUNNING": "*", "INVALID": "-", "INTERRUPTED": "#"},
 }
+
+
+# The colours py_trees' `display.unicode_tree(show_status=True)` gives each status (a test holds
+# them to py_trees' own table); INTERRUPTED is ours.
+STATUS_COLOURS = {"SUCCESS": "green", "FAILURE": "red", "INVALID": "yellow", "RUNNING": "blue",
+                  "INTERRUPTED": "magenta"}
 
 
 @dataclass(frozen=True)
@@ -41,6 +48,16 @@ def render_tree(nodes: list[dict[str, Any]], states: dict[str, NodeState] | None
     return "\n".join(lines)
 
 
+def coloured(view: str) -> Any:
+    """The live view as rich Text: each node's status symbol in its py_trees colour."""
+    from rich.text import Text
+
+    text = Text(view)
+    for status, symbol in SYMBOLS["unicode"].items():
+        text.highlight_regex(rf"(?m)^\s*{re.escape(symbol)}(?= )", STATUS_COLOURS[status])
+    return text
+
+
 @dataclass
 class RunLog:
     """A log read back: the tree and every tick's record."""
@@ -59,7 +76,10 @@ class RunLog:
                     record = json.loads(line)
                 except json.JSONDecodeError:
                     raise ValueError(f"{path}:{number}: not a JSON record") from None
-                kind = record.get("record")
+                kind = record.get("record") if isinstance(record, dict) else None
+                problem = _malformed(record, kind)
+                if problem:
+                    raise ValueError(f"{path}:{number}: {problem}")
                 if kind == "tree":
                     nodes = record["nodes"]
                 elif kind == "tick":
@@ -75,3 +95,20 @@ class RunLog:
             if record["tick"] == tick:
                 return {n["id"]: NodeState(n["status"], n["message"]) for n in record["nodes"]}
         raise KeyError(tick)
+
+
+def _malformed(record: Any, kind: str | None) -> str:
+    """What a log line lacks to be read back, or nothing (so `inspect` names the line, never crashes)."""
+    if kind not in ("tree", "tick", "end"):
+        return "not a run-log record (a JSON object with record: tree, tick or end)"
+    needs = {"tree": {"nodes": list}, "tick": {"tick": int, "nodes": list}, "end": {"status": str, "reason": str}}
+    for key, kind_of in needs[kind].items():
+        if not isinstance(record.get(key), kind_of):
+            return f"a {kind} record needs {key} ({kind_of.__name__})"
+    node_keys = ("id", "name", "kind", "depth") if kind == "tree" else ("id", "status", "message")
+    if kind in ("tree", "tick") and not all(isinstance(n, dict) and all(k in n for k in node_keys)
+                                            for n in record["nodes"]):
+        return f"every node of a {kind} record needs {', '.join(node_keys)}"
+    if kind == "tick" and not all(n["status"] in SYMBOLS["unicode"] for n in record["nodes"]):
+        return "a node's status is not one of " + ", ".join(SYMBOLS["unicode"])
+    return ""
