@@ -1,4 +1,4 @@
-"""The `funnels` command (DESIGN.md): validate, show, schema, demo, run, scene, inspect.
+"""The `funnels` command (DESIGN.md): validate, show, schema, demo, run, scene, experiment, inspect, plot.
 
 Exit status: 0 success, 1 a run that failed, 2 bad input (every error listed, nothing run),
 130 interrupted. Only this module prints for the user; the library returns values or raises.
@@ -286,6 +286,24 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_plot(args: argparse.Namespace) -> int:
+    from funnels.plotting import plot_run
+
+    try:
+        log = RunLog.read(args.log)
+    except (OSError, ValueError) as error:
+        print(f"funnels plot: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    out = args.out or args.log.with_suffix(".png")
+    try:
+        drawn = plot_run(log, out, args.width)
+    except ValueError as error:
+        print(f"funnels plot: {args.log}: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    print(json.dumps({"png": str(out), "funnels": drawn}))
+    return EXIT_OK
+
+
 def summarise(log: RunLog) -> str:
     lines = [f"ticks: {len(log.ticks)}"]
     if log.end:
@@ -384,6 +402,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("log", type=Path)
     p.add_argument("--tick", type=int)
     p.set_defaults(run=cmd_inspect)
+    p = sub.add_parser("plot", help="draw a run log: error, Δs against target and actuation, a row per funnel")
+    p.add_argument("log", type=Path, help="a log written by `funnels run --log`")
+    p.add_argument("--out", type=Path, help="the PNG (default: the log's name with .png)")
+    p.add_argument("--width", type=int, default=1400, help="pixels")
+    p.set_defaults(run=cmd_plot)
     return parser
 
 

@@ -456,3 +456,19 @@ def test_inspect_names_the_line_of_a_log_record_it_cannot_read(bad, tmp_path, ca
     assert main(["inspect", str(log)]) == 2
     err = capsys.readouterr().err
     assert f"{log}:3:" in err and "Traceback" not in err, err
+
+
+def test_plot_draws_a_row_per_funnel_and_refuses_a_log_without_one(tmp_path, capsys):
+    import struct
+
+    log = tmp_path / "run.jsonl"
+    run(ROOT / "sequences" / "linear_demo.yaml", log=log, frozen=True)
+    assert main(["plot", str(log), "--out", str(tmp_path / "run.png"), "--width", "1200"]) == 0
+    printed = json.loads(capsys.readouterr().out)
+    assert printed["funnels"] == ["impossible", "reach"]  # the two funnels, in the order they ran
+    png = (tmp_path / "run.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and struct.unpack(">II", png[16:24]) == (1200, 2 * 260 + 60)
+    only_open_loop = write(tmp_path, {"g": {"type": "open_loop", "steps": [{"set": {"p": 0.5}}]}}, "g")
+    run(only_open_loop, log=tmp_path / "g.jsonl", frozen=True)
+    assert main(["plot", str(tmp_path / "g.jsonl")]) == 2
+    assert "no funnel skill ran" in capsys.readouterr().err and not (tmp_path / "g.png").exists()

@@ -207,7 +207,10 @@ def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -
     ordered = ordered_nodes(root, builder.nodes)
     tree_record = [{"id": i.id, "name": i.name, "kind": i.kind, "depth": i.depth} for i, _ in ordered]
     log = _LogWriter(options.log)
-    log.write({"record": "tree", "sequence": sequence.name, "seed": options.seed, "nodes": tree_record})
+    funnels = {name: {"actuators": list(spec.actuators), "threshold": spec.threshold}
+               for name, spec in sequence.skills.items() if isinstance(spec, FunnelSpec)}
+    log.write({"record": "tree", "sequence": sequence.name, "seed": options.seed, "nodes": tree_record,
+               "actuators": list(rig.plant.actuators), "funnels": funnels})  # what `funnels plot` labels
     frames: list[np.ndarray] = []
     period = 1.0 / control.rate_hz
     view = _View(options, tree_record)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import json
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -65,11 +65,12 @@ class RunLog:
     nodes: list[dict[str, Any]]
     ticks: list[dict[str, Any]]
     end: dict[str, Any] | None
+    tree: dict[str, Any] = field(default_factory=dict)  # the whole tree record (actuator names, funnels)
 
     @classmethod
     def read(cls, path: str | Path) -> RunLog:
         nodes: list[dict[str, Any]] | None = None
-        ticks, end = [], None
+        ticks, end, tree = [], None, {}
         with open(path) as f:
             for number, line in enumerate(f, start=1):
                 try:
@@ -81,14 +82,14 @@ class RunLog:
                 if problem:
                     raise ValueError(f"{path}:{number}: {problem}")
                 if kind == "tree":
-                    nodes = record["nodes"]
+                    nodes, tree = record["nodes"], record
                 elif kind == "tick":
                     ticks.append(record)
                 elif kind == "end":
                     end = record
         if nodes is None:
             raise ValueError(f"{path}:1: not a funnels run log (no tree record)")
-        return cls(nodes, ticks, end)
+        return cls(nodes, ticks, end, tree)
 
     def states_at(self, tick: int) -> dict[str, NodeState]:
         for record in self.ticks:
