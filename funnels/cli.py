@@ -22,6 +22,10 @@ from funnels.tree.loader import SequenceError, load_sequence
 from funnels.tree.status import RunLog, render_tree
 
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+# funnels.experiments.EXPERIMENTS and the two that run otherwise (a test holds them equal); named
+# here so that `--help` and an unknown name's error list them all without importing the experiments
+SET_HELP = "override a field by dotted path, e.g. scene.cube_width_m=0.05 (repeatable)"
+EXPERIMENT_NAMES = ("object-size", "inclination", "disabled", "table-sliding", "robustness")
 
 
 def _load(args: argparse.Namespace, file: str | None = None):
@@ -211,7 +215,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
 
     from rich.progress import Progress
 
-    from funnels.experiments import EXPERIMENTS, check_overrides, run_experiment, run_table_sliding, the_funnel
+    from funnels.experiments import check_overrides, run_experiment, run_table_sliding, the_funnel
 
     if args.set and args.name == "table-sliding":
         print("funnels experiment table-sliding: --set is not taken (it runs two files and three objects)",
@@ -242,10 +246,6 @@ def cmd_experiment(args: argparse.Namespace) -> int:
                           "runs_succeeded": len({r["seed"] for r in rows if r["run_status"] == "SUCCESS"}),
                           "csv": str(out / "robustness.csv"), "table": str(out / "robustness.md")}))
         return EXIT_OK
-    if args.name not in EXPERIMENTS:
-        print(f"funnels experiment: unknown experiment {args.name!r} (one of {', '.join(EXPERIMENTS)})",
-              file=sys.stderr)
-        return EXIT_BAD_INPUT
     _load(args)  # bad input, overrides included, exits 2 before anything runs
     overrides = tuple(args.set or ())
     try:
@@ -349,47 +349,48 @@ def build_parser() -> argparse.ArgumentParser:
 
     def with_common(p: argparse.ArgumentParser, sets: bool = True) -> argparse.ArgumentParser:
         if sets:
-            p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a field by dotted path")
+            p.add_argument("--set", action="append", metavar="KEY=VALUE", help=SET_HELP)
         p.add_argument("--seed", type=int, default=0, help="what it changes is the task's (docs/sequences.md)")
         p.add_argument("--cache", type=Path, default=None, help="calibration cache folder (default "
                                                                  "$FUNNELS_CACHE or ~/.cache/funnels)")
         return p
 
     p = sub.add_parser("validate", help="check sequence files; exit 2 with every error")
-    p.add_argument("files", nargs="+")
-    p.add_argument("--set", action="append", metavar="KEY=VALUE")
+    p.add_argument("files", nargs="+", help="sequence files (YAML)")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help=SET_HELP)
     p.set_defaults(run=cmd_validate)
     p = sub.add_parser("schema", help="print the JSON Schema of a sequence file")
     p.set_defaults(run=cmd_schema)
     p = sub.add_parser("show", help="draw the tree")
-    p.add_argument("file")
-    p.add_argument("--format", choices=("unicode", "ascii", "dot", "svg", "png"), default="unicode")
-    p.add_argument("--out", type=Path)
-    p.add_argument("--set", action="append", metavar="KEY=VALUE")
+    p.add_argument("file", help="a sequence file")
+    p.add_argument("--format", choices=("unicode", "ascii", "dot", "svg", "png"), default="unicode",
+                   help="unicode/ascii text, Graphviz dot, or svg/png drawn by Graphviz")
+    p.add_argument("--out", type=Path, help="write here instead of stdout (svg/png: default FILE's name)")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help=SET_HELP)
     p.set_defaults(run=cmd_show)
     p = with_common(sub.add_parser("demo", help="record a skill's demonstration target into its memory"))
-    p.add_argument("file")
-    p.add_argument("skill")
+    p.add_argument("file", help="a sequence file")
+    p.add_argument("skill", help="a funnel skill with a demo")
     p.set_defaults(run=cmd_demo)
     p = with_common(sub.add_parser("run", help="run the tree"))
-    p.add_argument("file")
-    p.add_argument("--report", type=Path)
-    p.add_argument("--log", type=Path)
+    p.add_argument("file", help="a sequence file")
+    p.add_argument("--report", type=Path, help="the run's report (JSON), written atomically at the end")
+    p.add_argument("--log", type=Path, help="every tick's tree and readings (JSON Lines), for inspect and plot")
     p.add_argument("--fresh", action="store_true", help="ignore stored memories")
     p.add_argument("--frozen", action="store_true", help="never write memories")
     p.add_argument("--no-live", action="store_true", help="plain progress lines instead of the live tree")
-    p.add_argument("--record", type=Path, metavar="OUT.gif")
+    p.add_argument("--record", type=Path, metavar="OUT.gif", help="a GIF of the run (tasks that render)")
     p.set_defaults(run=cmd_run)
     p = with_common(sub.add_parser("scene", help="the sequence's scene at its start: a PNG, and whether it holds"))
-    p.add_argument("file")
+    p.add_argument("file", help="a sequence file")
     p.add_argument("--png", type=Path, help="render the start to this PNG")
     p.add_argument("--hold-s", type=float, default=0.0, help="then hold the actuation this long and report "
                                                               "the object's drift (held, drift_m, contacts_n)")
-    p.add_argument("--width", type=int, default=640)
-    p.add_argument("--height", type=int, default=480)
+    p.add_argument("--width", type=int, default=640, help="PNG pixels")
+    p.add_argument("--height", type=int, default=480, help="PNG pixels")
     p.set_defaults(run=cmd_scene)
     p = with_common(sub.add_parser("experiment", help="the paper's generalisation experiments"))
-    p.add_argument("name", help="object-size | inclination | disabled | table-sliding | robustness")
+    p.add_argument("name", choices=EXPERIMENT_NAMES, metavar="NAME", help=" | ".join(EXPERIMENT_NAMES))
     p.add_argument("file", help="a sequence with one funnel skill, e.g. sequences/shift.yaml "
                                 "(robustness: any cube sequence)")
     p.add_argument("--seeds", type=int, default=10, help="robustness: perturbed starts (±3 mm, ±5°)")
@@ -399,8 +400,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="table-sliding: the sequence without feedback (default FILE's *_open_loop.yaml)")
     p.set_defaults(run=cmd_experiment)
     p = sub.add_parser("inspect", help="a run log's summary, or the tree at one tick")
-    p.add_argument("log", type=Path)
-    p.add_argument("--tick", type=int)
+    p.add_argument("log", type=Path, help="a log written by `funnels run --log`")
+    p.add_argument("--tick", type=int, help="draw the tree as it was at this tick")
     p.set_defaults(run=cmd_inspect)
     p = sub.add_parser("plot", help="draw a run log: error, Δs against target and actuation, a row per funnel")
     p.add_argument("log", type=Path, help="a log written by `funnels run --log`")

@@ -472,3 +472,32 @@ def test_plot_draws_a_row_per_funnel_and_refuses_a_log_without_one(tmp_path, cap
     run(only_open_loop, log=tmp_path / "g.jsonl", frozen=True)
     assert main(["plot", str(tmp_path / "g.jsonl")]) == 2
     assert "no funnel skill ran" in capsys.readouterr().err and not (tmp_path / "g.png").exists()
+
+
+def test_every_command_line_option_says_what_it_does_and_every_experiment_is_listed():
+    import argparse
+
+    from funnels.cli import EXPERIMENT_NAMES, build_parser
+    from funnels.experiments import EXPERIMENTS
+
+    undocumented = []
+
+    def walk(parser: argparse.ArgumentParser, name: str) -> None:
+        for action in parser._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                for command, sub in action.choices.items():
+                    walk(sub, command)
+            elif not action.help:
+                undocumented.append(f"{name} {'/'.join(action.option_strings) or action.dest}")
+
+    walk(build_parser(), "funnels")
+    assert undocumented == []
+    assert (*EXPERIMENTS, "table-sliding", "robustness") == EXPERIMENT_NAMES
+
+
+def test_no_doc_cites_a_file_that_is_not_in_the_repository():
+    cited = re.compile(r"`((?:docs|sequences|scripts|benchmarks|hand|funnels|tests)/[\w./-]+\.\w+)`")
+    missing = [(doc.name, path) for doc in [ROOT / "README.md", *(ROOT / "docs").glob("*.md")]
+               for path in cited.findall(doc.read_text())
+               if not re.search(r"\*|[A-Z]{3,}", path) and not (ROOT / path).exists()]  # not NAME, *.csv
+    assert missing == []
