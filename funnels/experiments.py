@@ -82,14 +82,46 @@ def _run(file: Path, overrides: tuple[str, ...], seed: int, cache_dir: Path | No
     target = ticks[0]["target"].get(PLOT_DIM) if ticks else None
     skill = next((s for s in report["skills"] if s["name"] == name), {})
     delta = skill.get("object_delta", {}).get("translation_m", [float("nan")] * 3)
+    controller_status = skill.get("status", report["status"])
+    status, reason = judged_by_the_object(controller_status, skill.get("reason", report["reason"]),
+                                          skill.get("object_delta"), sequence.skills[name].demo)
     return {
-        "status": skill.get("status", report["status"]), "reason": skill.get("reason", report["reason"]),
+        "status": status, "controller_status": controller_status, "reason": reason, "seed": seed,
+        "tilt_deg": skill.get("object_delta", {}).get("tilt_deg", float("nan")),
         "jacobians": skill.get("jacobians_probed", 0) + skill.get("jacobians_reused", 0),
         "jacobians_probed": skill.get("jacobians_probed", 0), "iterations": skill.get("ticks", 0),
         "sim_time_s": report["sim_time_s"], "dx_m": delta[0], "dy_m": delta[1], "dz_m": delta[2],
         "final_error": skill.get("final_error"), "threshold": skill.get("threshold"),
         "trace": trace, "target": target,
     }
+
+
+MIN_MOVE_M = 0.005  # issue 16: a variation succeeds only when the object moved as demonstrated, at least this far,
+MAX_TILT_DEG = 15.0  # not tilted past this,
+MAX_OFF_AXIS_M = 0.010  # and not dropped: it left the grasp if it went this far across the demonstrated axis
+
+
+def judged_by_the_object(controller_status: str, reason: str, delta: dict[str, Any] | None,
+                         demo: Any) -> tuple[str, str]:
+    """A variation's verdict: the controller's SUCCESS counts only if the object moved as demonstrated.
+
+    In simulation the truth is the object, not the controller's own error. Without an object pose
+    (an analytic plant) or a demonstrated translation there is nothing to judge by, and the
+    controller's status stands.
+    """
+    if controller_status != "SUCCESS" or delta is None or demo is None or not demo.translate_m:
+        return controller_status, reason
+    axis = "xyz".index(demo.axis)
+    moved = delta["translation_m"][axis] * (1.0 if demo.translate_m > 0 else -1.0)
+    across = max(abs(v) for k, v in enumerate(delta["translation_m"]) if k != axis)
+    if moved < MIN_MOVE_M:
+        return "FAILURE", f"the cube moved {moved * 1000:+.1f} mm along the demonstrated {demo.axis} " \
+                          f"(< {MIN_MOVE_M * 1000:.0f} mm); the controller: {reason}"
+    if delta["tilt_deg"] > MAX_TILT_DEG:
+        return "FAILURE", f"the cube tilted {delta['tilt_deg']:.0f}° (> {MAX_TILT_DEG:.0f}°)"
+    if across > MAX_OFF_AXIS_M:
+        return "FAILURE", f"the cube left the grasp: {across * 1000:.0f} mm across {demo.axis}"
+    return "SUCCESS", reason
 
 
 def _run_sequence(sequence: Any, options: RunOptions) -> dict[str, Any]:
@@ -170,8 +202,8 @@ def run_experiment(name: str, file: Path, out: Path, workers: int, seed: int = 0
     return rows
 
 
-CSV_FIELDS = ("variation", "status", "jacobians", "jacobians_probed", "iterations", "sim_time_s", "dx_m", "dy_m",
-              "dz_m", "final_error", "reason")
+CSV_FIELDS = ("variation", "status", "controller_status", "jacobians", "jacobians_probed", "iterations",
+              "sim_time_s", "dx_m", "dy_m", "dz_m", "tilt_deg", "final_error", "seed", "reason")
 
 
 def write_outputs(name: str, out: Path, rows: list[dict[str, Any]], learnt: dict[str, Any]) -> None:
@@ -190,12 +222,15 @@ def summary_table(name: str, rows: list[dict[str, Any]], learnt: dict[str, Any])
     lines = [f"**{name}**: {ok}/{len(rows)} succeeded. Learning run: {learnt['status']}, "
              f"{learnt['jacobians_probed']} Jacobians probed, {learnt['iterations']} iterations, object "
              f"{_mm(learnt['dx_m'])} mm along x.", "",
-             "| variation | status | Jacobians (probed) | iterations | sim s | cube Δx mm | note |",
-             "|---|---|---|---|---|---|---|"]
+             "| variation | status (by the cube) | controller | Jacobians (probed) | iterations | sim s | "
+             "cube Δx mm | tilt ° | note |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         note = "" if r["status"] == "SUCCESS" else r["reason"]
-        lines.append(f"| {r['variation']} | {r['status']} | {r['jacobians']} ({r['jacobians_probed']}) | "
-                     f"{r['iterations']} | {r['sim_time_s']:.1f} | {_mm(r['dx_m'])} | {note} |")
+        tilt = "n/a" if r["tilt_deg"] != r["tilt_deg"] else f"{r['tilt_deg']:.0f}"
+        lines.append(f"| {r['variation']} | {r['status']} | {r['controller_status']} | {r['jacobians']} "
+                     f"({r['jacobians_probed']}) | {r['iterations']} | {r['sim_time_s']:.1f} | {_mm(r['dx_m'])} | "
+                     f"{tilt} | {note} |")
     return "\n".join(lines) + "\n"
 
 
@@ -210,22 +245,24 @@ def plot(name: str, path: Path, rows: list[dict[str, Any]]) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(7.5, 4.2), dpi=110)
+    fig, ax = plt.subplots(figsize=(7.5, 4.2), dpi=140)  # 1050 px wide
     colours = plt.cm.viridis([i / max(1, len(rows) - 1) for i in range(len(rows))])
     target = next((r["target"] for r in rows if r["target"] is not None), None)
     thresholds = [r["threshold"] for r in rows if r.get("threshold")]
     for row, colour in zip(rows, colours, strict=True):
         trace = [v for v in row["trace"] if v is not None]
         style = "-" if row["status"] == "SUCCESS" else "--"
-        ax.plot(range(len(trace)), trace, style, color=colour, lw=1.2, label=row["variation"])
+        label = row["variation"] if row["status"] == "SUCCESS" else f"{row['variation']} ✘ {row['status'].lower()}"
+        ax.plot(range(len(trace)), trace, style, color=colour, lw=1.2, label=label)
     if target is not None:
-        ax.axhline(target, color="red", lw=1.5, label="target")
+        ax.axhline(target, color="red", lw=1.5, label="target")  # solid red, as in the paper's Fig. 5
         if thresholds:
             for sign in (-1, 1):
-                ax.axhline(target + sign * thresholds[0], color="red", lw=1, ls=":")
+                ax.axhline(target + sign * thresholds[0], color="red", lw=1, ls=":",
+                           label="success threshold" if sign > 0 else None)
     ax.set_xlabel("iteration (control ticks, 5 Hz)")
     ax.set_ylabel(f"{PLOT_DIM} Δs (normalised)")
-    ax.set_title(f"shift: {name} (dashed: failed)")
+    ax.set_title(f"shift: {name} (dashed, ✘: failed, judged by the cube)")
     ax.legend(fontsize=6, ncol=2, loc="best")
     fig.tight_layout()
     buffer = io.BytesIO()

@@ -71,3 +71,25 @@ def test_experiment_cli_refuses_a_set_it_would_ignore_or_overwrite(capsys):
     assert main(["experiment", "object-size", str(ROOT / "sequences" / "shift.yaml"),
                  "--set", "scene.cube_width_m=0.05"]) == 2
     assert "sets scene.cube_width_m itself" in capsys.readouterr().err
+
+
+def test_a_variation_succeeds_only_when_the_cube_moved_as_demonstrated():
+    from funnels.experiments import judged_by_the_object
+    from funnels.tree.schema import Demo
+
+    demo = Demo(translate_m=0.01, axis="x")
+
+    def verdict(dx: float, dy: float = 0.0, tilt: float = 2.0, controller: str = "SUCCESS") -> str:
+        delta = {"translation_m": [dx, dy, 0.0], "tilt_deg": tilt}
+        return judged_by_the_object(controller, "error below threshold", delta, demo)[0]
+
+    assert verdict(0.006) == "SUCCESS"
+    assert verdict(0.003) == "FAILURE"  # the error went to zero, the cube barely moved
+    assert verdict(-0.008) == "FAILURE"  # the wrong way
+    assert verdict(0.006, tilt=20.0) == "FAILURE"
+    assert verdict(0.006, dy=0.02) == "FAILURE"  # it left the grasp sideways
+    assert verdict(0.02, controller="FAILURE") == "FAILURE"  # the cube alone does not make a success
+    backwards = Demo(translate_m=-0.01, axis="y")
+    assert judged_by_the_object("SUCCESS", "", {"translation_m": [0.0, -0.006, 0.0], "tilt_deg": 0.0},
+                                backwards)[0] == "SUCCESS"
+    assert judged_by_the_object("SUCCESS", "ok", None, demo) == ("SUCCESS", "ok")  # no object: nothing to judge
