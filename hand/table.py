@@ -22,7 +22,8 @@ from hand.simulation import OBJECT_GROUP, WORLD_GROUP, HandSimulation
 from hand.spec import DEFAULT_HAND, HandSpec
 
 ARM_ACTUATORS = ("arm.x", "arm.y", "arm.z")
-ARM_RANGE_M = np.array([0.30, 0.30, 0.08])  # actuation 0..1 spans ±range around the start
+ARM_RANGE_M = np.array([0.55, 0.30, 0.12])  # actuation 0..1 spans ±range around the start: x a 50 cm slide,
+# z the 5.3 cm the table falls under it on top of the press (±8 cm ran out 40 cm into the slide)
 PANDA_BASE = np.array([0.0, -0.50, 0.0])
 PANDA_HOME = (0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785)
 PANDA_FORCES_N = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
@@ -30,7 +31,7 @@ TABLE_TOP_Z = 0.0
 OBJECT_SURFACE_FRICTION = 0.9  # card and foam boxes; against the silicone fingers (1.0) that is 0.9
 CONTROL_PERIOD_S = 0.2  # arm targets are interpolated over one period of the 5 Hz controller
 FLANGE_TO_PALM_M = 0.075  # the palm's outer face sits this far below the Panda hand link
-START_X = -0.12
+START_X = -0.25  # the slide runs from here 50 cm along +x, centred on the Panda
 OBJECT_Y = 0.0  # the hand starts above this line; the object is then placed under the ring fingertip
 PANDA_HAND_LINK = 8  # `panda_hand` in pybullet_data's panda.urdf
 TABLE_SLOPE_DEG = -6.0  # the table falls away along +x

@@ -1,8 +1,9 @@
 # Table-top sliding (Sec. V-G, Fig. 7): the hand on a Franka Panda presses an object and slides it.
 # press: lower the hand (arm.z) until the ring finger's demonstrated deformation is reached, with
-# one probed Jacobian of arm.z. slide: the arm moves 25 cm sideways (open loop, arm.x) while a
-# tracking funnel keeps the same deformation with arm.z and the same Jacobian; the table falls away
-# under the slide (6°, 2.6 cm over 25 cm), so without feedback the force decays and leaves its band.
+# one probed Jacobian of arm.z. slide: the arm moves 50 cm sideways (open loop, arm.x; the paper's
+# Fig. 7: "50 cm along a table") while a tracking funnel keeps the same deformation with arm.z and
+# the same Jacobian; the table falls away under the slide (6°, 5.3 cm over 50 cm), so without
+# feedback the force decays, leaves its band and the contact is lost after about 25 cm.
 # `--set scene.object=low|mid|tall` chooses the object (3, 5, 8 cm).
 sequence: table_sliding
 scene: {task: table, object: mid}
@@ -16,7 +17,7 @@ skills:
     threshold: 0.04  # hand v2 settles within a period, and so shows the fingertips' stick-slip on the
                      # object's top: pressed by the arm the error comes within 0.035 of the target, then
                      # wanders 0.035–0.08 (0.02, v1's threshold, is never met on v2)
-    probe_amplitude: -0.03  # explore downwards first: lifting would lose the contact the Jacobian needs
+    probe_amplitude: -0.02  # explore downwards first: lifting would lose the contact the Jacobian needs
     max_jacobians: 2
     patience: 2  # the arm reaches a new target within one period, the fingers a little later
     memory: memories/table.press.npz
@@ -26,12 +27,12 @@ skills:
     target_dims: [ring.strain.proximal, ring.strain.distal]  # what pressing bends; one actuator reaches two
     actuators: [arm.z]
     threshold: 0.01
-    probe_amplitude: -0.03  # explore downwards first: lifting would lose the contact the Jacobian needs
+    probe_amplitude: -0.02  # explore downwards first: lifting would lose the contact the Jacobian needs
     track: true
-    patience: 100           # keep press's Jacobian the whole slide: probing mid-slide would jolt the force
+    patience: 10            # 2 s without progress would probe anew: the test asserts none is needed mid-slide
   sideways:
     type: open_loop
-    steps: [{set: {arm.x: 0.9167}, over_s: 10.0}]  # +25 cm (arm.x spans ±30 cm)
+    steps: [{set: {arm.x: 0.954545}, over_s: 20.0}]  # +50 cm (arm.x spans ±55 cm), 2.5 cm/s
 tree:
   sequence:
     - press

@@ -20,26 +20,34 @@ def runs(tmp_path_factory, calibration_cache):
 
 
 @pytest.mark.parametrize("obj", ["low", "mid", "tall"])
-def test_feedback_slides_the_object_twenty_cm_with_the_force_in_a_two_newton_band(runs, obj):
+def test_feedback_slides_the_object_fifty_cm_with_the_force_in_a_two_newton_band(runs, obj):
     run = runs[("table_sliding", obj)]
     assert run["status"] == "SUCCESS", run["reason"]
     assert run["press_jacobians_probed"] == 1  # press: one probed Jacobian of arm.z ...
     assert run["hold_jacobians_probed"] == 0  # ... and the slide keeps the force with that same one
     slide = run["slide"]
-    assert slide["distance_m"] >= 0.20
+    assert slide["distance_m"] >= 0.45  # commanded 50 cm (the paper's Fig. 7)
     force = slide["force_n"]
     assert force["target"] > 0.5  # the hand really presses
     assert force["target"] - 1.0 <= force["min"] and force["max"] <= force["target"] + 1.0, force
     assert slide["max_penetration_m"] <= 0.005  # never through the table
 
 
-def test_without_feedback_the_force_leaves_the_band_for_at_least_one_object(runs):
-    left = []
+def test_the_slide_could_have_probed_a_jacobian_it_did_not_need():
+    """`hold_jacobians_probed == 0` above means something only if a stall during the slide would
+    have started a probe: the hold's patience must be shorter than the slide."""
+    from funnels.tree.loader import load_sequence
+
+    sequence = load_sequence(ROOT / "sequences" / "table_sliding.yaml")
+    hold, sideways = sequence.skills["hold"], sequence.skills["sideways"]
+    slide_ticks = sum(step.over_s + step.hold_s for step in sideways.steps) * sequence.head.control.rate_hz
+    assert hold.track and hold.patience is not None and hold.patience <= slide_ticks / 4
+
+
+def test_without_feedback_the_force_leaves_the_band_for_every_object(runs):
     for obj in ("low", "mid", "tall"):
         force = runs[("table_sliding_open_loop", obj)]["slide"]["force_n"]
-        if force["min"] < force["target"] - 1.0 or force["max"] > force["target"] + 1.0:
-            left.append(obj)
-    assert left, "the open-loop slide kept the force in the band: the feedback would not be seen to matter"
+        assert force["min"] < force["target"] - 1.0 or force["max"] > force["target"] + 1.0, (obj, force)
 
 
 def _slide_report(seed: int, cache: Path, tmp: Path) -> dict:
