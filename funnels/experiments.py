@@ -250,7 +250,10 @@ def plot(name: str, path: Path, rows: list[dict[str, Any]]) -> None:
     target = next((r["target"] for r in rows if r["target"] is not None), None)
     thresholds = [r["threshold"] for r in rows if r.get("threshold")]
     for row, colour in zip(rows, colours, strict=True):
-        trace = [v for v in row["trace"] if v is not None]
+        # with `target_mode: change` each variation's target is its own start plus the demonstrated
+        # change: each trace is shifted by its target's offset, so every target is the red line
+        offset = target - row["target"] if target is not None and row["target"] is not None else 0.0
+        trace = [v + offset for v in row["trace"] if v is not None]
         style = "-" if row["status"] == "SUCCESS" else "--"
         label = row["variation"] if row["status"] == "SUCCESS" else f"{row['variation']} ✘ {row['status'].lower()}"
         ax.plot(range(len(trace)), trace, style, color=colour, lw=1.2, label=label)
@@ -261,7 +264,7 @@ def plot(name: str, path: Path, rows: list[dict[str, Any]]) -> None:
                 ax.axhline(target + sign * thresholds[0], color="red", lw=1, ls=":",
                            label="success threshold" if sign > 0 else None)
     ax.set_xlabel("iteration (control ticks, 5 Hz)")
-    ax.set_ylabel(f"{PLOT_DIM} Δs (normalised)")
+    ax.set_ylabel(f"{PLOT_DIM} Δs (normalised; each\nvariation shifted onto one target)")
     ax.set_title(f"shift: {name} (dashed, ✘: failed, judged by the cube)")
     ax.legend(fontsize=6, ncol=2, loc="best")
     fig.tight_layout()
