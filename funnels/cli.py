@@ -221,6 +221,15 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         print("funnels experiment table-sliding: --set is not taken (it runs two files and three objects)",
               file=sys.stderr)
         return EXIT_BAD_INPUT
+    if args.cluster is not None:
+        if args.name == "table-sliding":
+            print("funnels experiment table-sliding: --cluster is not taken (six runs: use --workers)", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        try:
+            import ray  # noqa: F401
+        except ImportError:
+            print("funnels experiment: --cluster needs Ray: pip install 'funnels[cluster]'", file=sys.stderr)
+            return EXIT_BAD_INPUT
     if args.name == "table-sliding":
         load_sequence(args.file)
         baseline = args.baseline or Path(args.file).with_name(Path(args.file).stem + "_open_loop.yaml")
@@ -241,7 +250,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
             task = bar.add_task("robustness", total=args.seeds)
             rows = run_robustness(Path(args.file), out, args.seeds, args.workers or os.cpu_count() or 1, args.cache,
                                   progress=lambda done, total: bar.update(task, completed=done, total=total),
-                                  overrides=tuple(args.set or ()), first_seed=args.seed)
+                                  overrides=tuple(args.set or ()), first_seed=args.seed, cluster=args.cluster)
         print(json.dumps({"experiment": "robustness", "seeds": args.seeds,
                           "runs_succeeded": len({r["seed"] for r in rows if r["run_status"] == "SUCCESS"}),
                           "csv": str(out / "robustness.csv"), "table": str(out / "robustness.md")}))
@@ -260,7 +269,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         task = bar.add_task(f"{args.name}", total=None)
         rows = run_experiment(args.name, Path(args.file), out, workers, args.seed, args.cache,
                               progress=lambda done, total: bar.update(task, completed=done, total=total),
-                              overrides=overrides)
+                              overrides=overrides, cluster=args.cluster)
     ok = sum(r["status"] == "SUCCESS" for r in rows)
     print(json.dumps({"experiment": args.name, "succeeded": ok, "variations": len(rows),
                       "csv": str(out / f"{args.name}.csv"), "plot": str(out / f"{args.name}.png")}))
@@ -394,7 +403,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("file", help="a sequence with one funnel skill, e.g. sequences/shift.yaml "
                                 "(robustness: any cube sequence)")
     p.add_argument("--seeds", type=int, default=10, help="robustness: perturbed starts (±3 mm, ±5°)")
-    p.add_argument("--workers", type=int, default=None, help="processes (default: the cores)")
+    p.add_argument("--workers", type=int, default=None, help="processes (default: the cores); with "
+                                                                  "--cluster local, Ray's CPUs")
+    p.add_argument("--cluster", metavar="ADDRESS", default=None,
+                   help="run the jobs as Ray tasks: auto, ray://HOST:10001, or local (a Ray instance on this "
+                        "machine for the run); pip install 'funnels[cluster]'")
     p.add_argument("--out", type=Path, default=None, help="output folder (default experiments/NAME)")
     p.add_argument("--baseline", type=Path, default=None,
                    help="table-sliding: the sequence without feedback (default FILE's *_open_loop.yaml)")

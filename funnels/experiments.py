@@ -22,6 +22,8 @@ from multiprocessing import get_context
 from pathlib import Path
 from typing import Any, TypeVar
 
+from funnels.calibration import default_cache_dir
+from funnels.cluster import JobError, map_on_ray
 from funnels.files import atomic_write_text
 from funnels.tree.executor import RunOptions, run_sequence
 from funnels.tree.loader import load_sequence
@@ -124,6 +126,15 @@ def judged_by_the_object(controller_status: str, reason: str, delta: dict[str, A
     return "SUCCESS", reason
 
 
+def _error_row(error: JobError, seed: int) -> dict[str, Any]:
+    """The row of a variation whose job failed twice on the cluster: ERROR and why, no figures."""
+    nan = float("nan")
+    return {"status": "ERROR", "controller_status": "ERROR", "reason": error.reason, "seed": seed,
+            "tilt_deg": nan, "jacobians": 0, "jacobians_probed": 0, "iterations": 0, "sim_time_s": nan,
+            "dx_m": nan, "dy_m": nan, "dz_m": nan, "final_error": None, "threshold": None, "trace": [],
+            "target": None}
+
+
 def _run_sequence(sequence: Any, options: RunOptions) -> dict[str, Any]:
     """run_sequence, but a Ctrl-C (which the executor turns into an INTERRUPTED report) stops the
     whole experiment instead of going on to the next variation."""
@@ -134,12 +145,17 @@ def _run_sequence(sequence: Any, options: RunOptions) -> dict[str, Any]:
 
 
 def map_jobs(worker: Callable[[Any], T], jobs: list[Any], workers: int,
-             progress: Callable[[int, int], None] | None = None) -> list[T]:
-    """`worker` over `jobs`, in order, in this process or in `workers` spawned ones (same results).
+             progress: Callable[[int, int], None] | None = None, cluster: str | None = None,
+             shipped: tuple[Path | str | None, ...] = ()) -> list[T | JobError]:
+    """`worker` over `jobs`, in order, in this process, in `workers` spawned ones, or as Ray tasks at
+    `cluster` (funnels/cluster.py; `shipped` are the files the jobs name that the nodes need): the
+    same results. Only on Ray is a job that failed twice a JobError; here it raises.
 
     The workers ignore SIGINT: a Ctrl-C reaches the parent, which terminates them and re-raises, so
     the command ends at once with no stray processes and no half-written outputs.
     """
+    if cluster is not None:
+        return map_on_ray(worker, jobs, cluster, shipped, progress, cpus=workers)
     if workers <= 1:
         results: list[T] = []
         for k, job in enumerate(jobs):
@@ -181,7 +197,7 @@ def check_overrides(name: str, overrides: tuple[str, ...]) -> None:
 
 def run_experiment(name: str, file: Path, out: Path, workers: int, seed: int = 0, cache_dir: Path | None = None,
                    progress: Callable[[int, int], None] | None = None,
-                   overrides: tuple[str, ...] = ()) -> list[dict[str, Any]]:
+                   overrides: tuple[str, ...] = (), cluster: str | None = None) -> list[dict[str, Any]]:
     """Learns the skill in the base scene, then runs every variation from that memory.
 
     `overrides` (`--set`) change the file for the learning and for every variation alike; each
@@ -192,12 +208,13 @@ def run_experiment(name: str, file: Path, out: Path, workers: int, seed: int = 0
     memory = (out / "memory-learnt.npz").resolve()
     if memory.exists():
         memory.unlink()
+    cache_dir = cache_dir or default_cache_dir()  # named in every job, so a cluster can be sent it
     learnt = _run(file, overrides, seed, cache_dir, memory, frozen=False)
     varied = variations(name, file, overrides)
-    jobs = [(str(file), (*overrides, *v.overrides), seed, str(cache_dir) if cache_dir else None, str(memory))
-            for v in varied]
-    results = map_jobs(_worker, jobs, workers, progress)
-    rows = [{"variation": v.label, **r} for v, r in zip(varied, results, strict=True)]
+    jobs = [(str(file), (*overrides, *v.overrides), seed, str(cache_dir), str(memory)) for v in varied]
+    results = map_jobs(_worker, jobs, workers, progress, cluster, shipped=(cache_dir, memory))
+    rows = [{"variation": v.label, **(_error_row(r, seed) if isinstance(r, JobError) else r)}
+            for v, r in zip(varied, results, strict=True)]
     write_outputs(name, out, rows, learnt)
     return rows
 
@@ -319,15 +336,21 @@ def _robust_job(job: tuple[str, int, str | None, str, tuple[str, ...]]) -> list[
 
 def run_robustness(file: Path, out: Path, seeds: int, workers: int, cache_dir: Path | None = None,
                    progress: Callable[[int, int], None] | None = None,
-                   overrides: tuple[str, ...] = (), first_seed: int = 0) -> list[dict[str, Any]]:
+                   overrides: tuple[str, ...] = (), first_seed: int = 0,
+                   cluster: str | None = None) -> list[dict[str, Any]]:
     """Issue 5's sweep: the sequence (with `overrides`) from `seeds` perturbed starts, seeds
     `first_seed` onwards (a held-out set is a later first seed); a CSV row per seed and skill, and a table."""
     out.mkdir(parents=True, exist_ok=True)
+    cache_dir = cache_dir or default_cache_dir()
     with tempfile.TemporaryDirectory() as folder:
-        jobs = [(str(file), k, str(cache_dir) if cache_dir else None, folder, overrides)
-                for k in range(first_seed, first_seed + seeds)]
-        results = map_jobs(_robust_job, jobs, workers, progress)
-    rows = [row for result in results for row in result]
+        jobs = [(str(file), k, str(cache_dir), folder, overrides) for k in range(first_seed, first_seed + seeds)]
+        results = map_jobs(_robust_job, jobs, workers, progress, cluster, shipped=(cache_dir,))
+    nan = float("nan")
+    rows = [row for job, result in zip(jobs, results, strict=True) for row in (
+        [{"seed": job[1], "offset_x_mm": nan, "offset_y_mm": nan, "yaw_deg": nan, "run_status": "ERROR", "skill": "-",
+          "status": "ERROR", "jacobians_probed": "", "jacobians_reused": "", "ticks": "", "dx_mm": nan, "dy_mm": nan,
+          "dz_mm": nan, "turn_deg": nan, "tilt_deg": nan, "reason": result.reason}]
+        if isinstance(result, JobError) else result)]
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, ROBUSTNESS_FIELDS, lineterminator="\n")
     writer.writeheader()
