@@ -89,7 +89,8 @@ def _on_node(worker: Callable[[Any], Any], job: Any, payload: Payload) -> Any:
 
 def start(address: str, cpus: int | None = None) -> bool:
     """Connects to Ray at `address` (`auto`, `ray://host:10001`), or with `local` starts an instance on
-    this machine (`cpus` CPUs, no dashboard). Returns whether this call started it (and must stop it)."""
+    this machine (`cpus` CPUs, no dashboard). Returns whether this call connected, so the caller must
+    disconnect (`ray.shutdown`, which for `local` also stops the instance); False when already connected."""
     import ray
 
     if ray.is_initialized():

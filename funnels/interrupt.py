@@ -12,6 +12,7 @@ import signal
 from collections.abc import Iterator
 from contextlib import contextmanager
 from types import FrameType, TracebackType
+from typing import Any
 
 
 class Sigint:
@@ -20,7 +21,7 @@ class Sigint:
     def __init__(self) -> None:
         self.count = 0
         self._deferring = False
-        self._previous: signal.Handlers | None = None
+        self._previous: Any = None  # what was installed before: a handler, SIG_DFL (0) or SIG_IGN
 
     def __enter__(self) -> Sigint:
         self._previous = signal.signal(signal.SIGINT, self.handle)
@@ -28,7 +29,7 @@ class Sigint:
 
     def __exit__(self, kind: type[BaseException] | None, error: BaseException | None,
                  traceback: TracebackType | None) -> None:
-        signal.signal(signal.SIGINT, self._previous or signal.default_int_handler)
+        signal.signal(signal.SIGINT, signal.default_int_handler if self._previous is None else self._previous)
 
     def handle(self, signum: int, frame: FrameType | None) -> None:
         self.count += 1
