@@ -274,6 +274,10 @@ class HandSimulation:
         """Gravity given in the palm frame (scene set-up)."""
         self.client.setGravity(*palm_orientation(self.palm_inclination_deg).apply(gravity_palm))
 
+    def object_world_position(self, name: str) -> np.ndarray:
+        """The object's centre in the world frame (z is up, against gravity)."""
+        return np.array(self.client.getBasePositionAndOrientation(self.objects[name])[0])
+
     def object_pose(self, name: str) -> Pose:
         """The object's pose in the palm frame."""
         position, quat = self.client.getBasePositionAndOrientation(self.objects[name])

@@ -8,6 +8,7 @@ imported only when a rig is built, so `funnels validate` never loads physics.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any, Literal
 
@@ -140,10 +141,32 @@ class CubeTask(Task):
         free = calibrate_hand(cache_dir=cache_dir, show_progress=show_progress)
         sim = Simulation(config, seed=seed)
         normaliser, empirical = _normalisers(sim, free)
+        drop = DropStats(lambda: sim.object_world_position(CUBE)[2])
         return Rig(sim, Deformation(free, normaliser), free.fingerprint, restart=lambda: sim.reset(seed),
                    empirical=empirical,
                    demonstrate=_demonstrator(sim, CUBE), object_pose=_pose_of(sim, CUBE),
-                   true_contacts=lambda: sim.contacts(CUBE), frame=lambda w, h: render_frame(sim, w, h))
+                   true_contacts=lambda: sim.contacts(CUBE), frame=lambda w, h: render_frame(sim, w, h),
+                   observe=drop.observe, summary=drop.summary)
+
+
+class DropStats:
+    """The report's `object_max_drop_m`: how far the object sank below where it was as the tree
+    started, along gravity (world z, whatever the palm's inclination), over the whole run."""
+
+    def __init__(self, height: Callable[[], float]):
+        self.height = height
+        self.start: float | None = None
+        self.lowest = float("inf")
+
+    def observe(self, record: dict[str, Any], running: frozenset[str]) -> None:
+        z = float(self.height())
+        self.start = z if self.start is None else self.start
+        self.lowest = min(self.lowest, z)
+
+    def summary(self) -> dict[str, Any]:
+        if self.start is None:
+            return {}
+        return {"object_max_drop_m": round(max(0.0, self.start - self.lowest), 5)}
 
 
 class SlideStats:

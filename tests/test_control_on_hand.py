@@ -89,6 +89,7 @@ def test_demonstrated_shift_is_reproduced_in_the_pinch_grasp_and_the_cube_moves_
     # ring finger too, so the same Δs change comes with less translation than the operator's)
     assert moved[0] >= 0.003, moved
     assert moved[2] > -0.01  # never dropped
+    assert 0.0 <= report["object_max_drop_m"] < 0.01  # nor sank on the way (world z, over every tick)
 
 
 def test_change_target_moves_the_cube_where_an_absolute_target_is_already_met(calibration_cache, tmp_path):

@@ -139,3 +139,14 @@ def test_every_field_of_a_sequence_file_is_named_in_the_reference():
               schema.OpenLoopSpec, schema.ErrorBelow, schema.ConditionSpec, *schema.NODE_KINDS.values())
     missing = [f"{m.__name__}.{f}" for m in models for f in m.model_fields if f not in named]
     assert not missing, missing
+
+
+def test_the_cube_reports_how_far_it_sank_below_its_start_over_the_whole_run():
+    from hand.tasks import DropStats
+
+    heights = iter([0.100, 0.098, 0.093, 0.097, 0.104])
+    stats = DropStats(lambda: next(heights))
+    assert stats.summary() == {}  # no tick ran: nothing to report
+    for _ in range(5):
+        stats.observe({}, frozenset())
+    assert stats.summary() == {"object_max_drop_m": 0.007}  # the lowest point, not the last

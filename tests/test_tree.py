@@ -501,3 +501,38 @@ def test_no_doc_cites_a_file_that_is_not_in_the_repository():
                for path in cited.findall(doc.read_text())
                if not re.search(r"\*|[A-Z]{3,}", path) and not (ROOT / path).exists()]  # not NAME, *.csv
     assert missing == []
+
+
+def test_record_writes_a_480_by_360_gif_with_the_tick_skill_and_error_drawn_on_each_frame(tmp_path):
+    import numpy as np
+    from PIL import Image
+
+    from funnels.tree.rig import build_rig
+
+    path = write(tmp_path, {"reach": REACH}, "reach")
+    sequence = load_sequence(path)
+    rig = build_rig(sequence, seed=0)
+    sizes = []
+
+    def grey(width: int, height: int) -> np.ndarray:
+        sizes.append((width, height))
+        return np.full((height, width, 3), 128, np.uint8)
+
+    rig.frame = grey
+    gif = tmp_path / "run.gif"
+    run_sequence(sequence, RunOptions(echo=lambda line: None, record=gif, frozen=True), rig=rig)
+    assert set(sizes) == {(480, 360)}
+    with Image.open(gif) as picture:
+        assert picture.size == (480, 360) and picture.n_frames > 1
+        first = np.asarray(picture.convert("RGB"))
+    band, below = first[:20], first[40:]
+    assert (band > 200).any() and (band < 60).any()  # white text on the dark band
+    assert (below == below[0, 0]).all()  # the picture itself untouched
+
+
+def test_the_caption_names_the_tick_the_funnel_and_its_error_against_the_threshold():
+    from funnels.tree.executor import _caption
+
+    funnel = {"tick": 12, "time_s": 2.4, "nodes": [], "active": "shift", "error": 0.0352, "threshold": 0.04}
+    assert _caption(funnel, ["shift"]) == "tick 12  t 2.4 s   shift   error 0.035 / 0.04"
+    assert _caption({"tick": 3, "time_s": 0.6, "nodes": []}, ["gait"]) == "tick 3  t 0.6 s   gait"

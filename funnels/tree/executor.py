@@ -28,7 +28,7 @@ from py_trees.common import Status
 from funnels.deformation import ModelFileError
 from funnels.demo import target_from_demonstration
 from funnels.files import atomic_write_text
-from funnels.images import save_gif
+from funnels.images import annotate, save_gif
 from funnels.memory import FunnelMemory
 from funnels.plant import PlantFault
 from funnels.tree.build import TreeBuilder, funnel_skill, ordered_nodes
@@ -38,7 +38,7 @@ from funnels.tree.rig import Rig, build_rig
 from funnels.tree.schema import FunnelSpec
 from funnels.tree.status import NodeState, coloured, render_tree
 
-RECORD_SIZE = (320, 240)  # `--record` frames, pixels
+RECORD_SIZE = (480, 360)  # `--record` frames, pixels
 
 
 @dataclass
@@ -233,7 +233,8 @@ def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -
                     rig.observe(record, frozenset(names_by_id[k] for k, v in states.items() if v.status == "RUNNING"))
                 view.show(tick, states, builder)
                 if options.record is not None and rig.frame is not None:
-                    frames.append(rig.frame(*RECORD_SIZE))
+                    running = [leaf.name for leaf in builder.leaves if leaf.status == Status.RUNNING]
+                    frames.append(annotate(rig.frame(*RECORD_SIZE), _caption(record, running)))
                 if root.status != Status.RUNNING:
                     status = root.status.value
                     reason = root.feedback_message or _last_reason(builder)
@@ -278,6 +279,15 @@ def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -
     if options.record is not None and frames:
         save_gif(frames[:: max(1, len(frames) // 150)], options.record, fps=10)
     return report
+
+
+def _caption(record: dict[str, Any], running: list[str]) -> str:
+    """A recorded frame's overlay: the tick, the active skill and, for a funnel, its error against
+    its threshold."""
+    caption = f"tick {record['tick']}  t {record['time_s']:.1f} s"
+    if "active" in record:
+        return caption + f"   {record['active']}   error {record['error']:.3f} / {record['threshold']:g}"
+    return caption + (f"   {', '.join(running)}" if running else "")
 
 
 def _mark_running(builder: TreeBuilder, reason: str, status: str = "FAILURE") -> None:
