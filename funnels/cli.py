@@ -276,11 +276,18 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def cmd_inspect(args: argparse.Namespace) -> int:
+def _read_log(args: argparse.Namespace) -> RunLog | None:
+    """The run log the command names, or None once the reason it cannot be read is printed."""
     try:
-        log = RunLog.read(args.log)
+        return RunLog.read(args.log)
     except (OSError, ValueError) as error:
-        print(f"funnels inspect: {error}", file=sys.stderr)
+        print(f"funnels {args.command}: {error}", file=sys.stderr)
+        return None
+
+
+def cmd_inspect(args: argparse.Namespace) -> int:
+    log = _read_log(args)
+    if log is None:
         return EXIT_BAD_INPUT
     if args.tick is not None:
         try:
@@ -298,10 +305,8 @@ def cmd_inspect(args: argparse.Namespace) -> int:
 def cmd_plot(args: argparse.Namespace) -> int:
     from funnels.plotting import plot_run
 
-    try:
-        log = RunLog.read(args.log)
-    except (OSError, ValueError) as error:
-        print(f"funnels plot: {error}", file=sys.stderr)
+    log = _read_log(args)
+    if log is None:
         return EXIT_BAD_INPUT
     out = args.out or args.log.with_suffix(".png")
     try:

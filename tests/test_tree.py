@@ -376,20 +376,25 @@ def test_inspect_counts_the_ticks_a_skill_reports_and_keeps_a_failure_a_failure(
     assert counted[1].group(1) == "1"  # the second reach succeeded at once, from the stored Jacobian
 
 
-def test_an_exception_mid_run_still_leaves_the_log_and_an_error_report_and_no_temporary_files(tmp_path):
+def _reach_whose_plant_raises_after_1_s(tmp_path: Path, error: Exception):
+    """The reach sequence and a linear rig whose plant raises `error` once 1 s has been simulated."""
     from funnels.tree.rig import build_rig
 
-    path = write(tmp_path, {"reach": REACH}, "reach")
-    sequence = load_sequence(path)
+    sequence = load_sequence(write(tmp_path, {"reach": REACH}, "reach"))
     rig = build_rig(sequence, seed=0)
     advance = rig.plant.advance
 
     def breaks(seconds):
         advance(seconds)
         if rig.plant.time_s > 1.0:
-            raise RuntimeError("the bridge to the hand went away")
+            raise error
 
     rig.plant.advance = breaks
+    return sequence, rig
+
+
+def test_an_exception_mid_run_still_leaves_the_log_and_an_error_report_and_no_temporary_files(tmp_path):
+    sequence, rig = _reach_whose_plant_raises_after_1_s(tmp_path, RuntimeError("the bridge to the hand went away"))
     out = tmp_path / "out"
     report = run_sequence(sequence, RunOptions(echo=lambda line: None, log=out / "l.jsonl", report=out / "r.json"),
                           rig=rig)
@@ -419,19 +424,8 @@ def test_the_live_view_colours_each_status_as_py_trees_unicode_tree_does():
 
 def test_a_plant_fault_mid_run_shows_in_the_progress_lines_and_in_inspect(tmp_path, capsys):
     from funnels.plant import PlantFault
-    from funnels.tree.rig import build_rig
 
-    path = write(tmp_path, {"reach": REACH}, "reach")
-    sequence = load_sequence(path)
-    rig = build_rig(sequence, seed=0)
-    advance = rig.plant.advance
-
-    def drops(seconds):
-        advance(seconds)
-        if rig.plant.time_s > 1.0:
-            raise PlantFault("the cube fell off the palm")
-
-    rig.plant.advance = drops
+    sequence, rig = _reach_whose_plant_raises_after_1_s(tmp_path, PlantFault("the cube fell off the palm"))
     lines: list[str] = []
     log = tmp_path / "l.jsonl"
     report = run_sequence(sequence, RunOptions(echo=lines.append, log=log), rig=rig)

@@ -149,22 +149,25 @@ def run_sequence(sequence: Sequence, options: RunOptions, rig: Rig | None = None
     own_rig = rig is None
     try:
         rig = rig or build_rig(sequence, options.seed, options.cache_dir, show_progress=options.live)
-    except PlantFault as fault:  # the scene itself failed: the grasp did not hold the cube
-        return _failed_before_the_tree(sequence, options, wall_start, f"plant fault while forming the scene: "
-                                                                      f"{fault.reason}")
-    except KeyboardInterrupt:
-        return _failed_before_the_tree(sequence, options, wall_start, "interrupted (SIGINT) while forming the "
-                                       "scene (calibration included)", "INTERRUPTED")
     except ModelFileError:
         raise  # bad input (a crafted calibration): exit 2, nothing written
-    except Exception as error:
-        return _failed_before_the_tree(sequence, options, wall_start, f"while forming the scene: "
-                                       f"{type(error).__name__}: {error}", "ERROR")
+    except (Exception, KeyboardInterrupt) as error:  # a plant fault: the grasp did not hold the cube
+        return _failed_before_the_tree(sequence, options, wall_start, *_stopped_by(
+            error, "plant fault while forming the scene", "while forming the scene (calibration included)"))
     try:
         return _run(sequence, options, rig, wall_start)
     finally:
         if own_rig:
             rig.close()
+
+
+def _stopped_by(error: BaseException, plant_fault: str, stage: str) -> tuple[str, str]:
+    """(reason, status) of a run that `error` stopped before its first tick, at `stage`."""
+    if isinstance(error, PlantFault):
+        return f"{plant_fault}: {error.reason}", "FAILURE"
+    if isinstance(error, KeyboardInterrupt):
+        return f"interrupted (SIGINT) {stage}", "INTERRUPTED"
+    return f"{stage}: {type(error).__name__}: {error}", "ERROR"
 
 
 def _failed_before_the_tree(sequence: Sequence, options: RunOptions, wall_start: float,
@@ -189,16 +192,11 @@ def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -
     provenance: dict[str, dict[str, Any]] = {}
     try:
         memories, recorded = prepare_memories(sequence, rig, options, provenance=provenance)
-    except PlantFault as fault:
-        return _failed_before_the_tree(sequence, options, wall_start, f"plant fault: {fault.reason}")
-    except KeyboardInterrupt:
-        return _failed_before_the_tree(sequence, options, wall_start, "interrupted (SIGINT) while recording "
-                                       "the demonstrations; nothing stored", "INTERRUPTED")
     except ModelFileError:
         raise  # bad input (a crafted memory): exit 2, nothing written
-    except Exception as error:
-        return _failed_before_the_tree(sequence, options, wall_start, f"while preparing the memories: "
-                                       f"{type(error).__name__}: {error}", "ERROR")
+    except (Exception, KeyboardInterrupt) as error:
+        return _failed_before_the_tree(sequence, options, wall_start, *_stopped_by(
+            error, "plant fault", "while preparing the memories (demonstrations included); nothing stored"))
     skills = {name: funnel_skill(name, spec, sequence, memories[name].targets.get(spec.target_from or name),
                                  memories[name].demo_starts.get(spec.target_from or name))
               for name, spec in sequence.skills.items() if isinstance(spec, FunnelSpec)}
