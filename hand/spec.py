@@ -39,8 +39,10 @@ class SoftChainSpec:
     Each passive knot stands for a whole compartment, whose strain-limiting layer resists in-plane
     bending and twist: laterally it is stiffer than the compartment's four bend joints in series
     (0.30 against 0.35/4 N·m/rad). With 0.10 lateral and 0.06 twist the fingers sagged under a
-    60 g cube held sideways and the pinch slipped 4–7 mm in 4 s; now it holds within 1 mm at every
-    palm inclination (docs/experiments.md).
+    60 g cube held sideways and the pinch slipped 4–7 mm in 4 s; with 0.30 lateral it holds within
+    1 mm at every palm inclination (docs/experiments.md). The twist is soft (0.06): a pad stuck to
+    the cube follows it until the twist torque exceeds what friction holds, so halving the twist
+    stiffness doubles how far the ring pad is carried before it slips (the shift's limit at 0.12).
     """
 
     name: str
@@ -52,7 +54,7 @@ class SoftChainSpec:
     thickness_m: float = 0.014
     density_kg_m3: float = 1100.0  # silicone (Dragon Skin / Elastosil)
     bend_stiffness_nm_per_rad: float = 0.35
-    twist_stiffness_nm_per_rad: float = 0.12
+    twist_stiffness_nm_per_rad: float = 0.06  # v2.0: 0.12; halved so a stuck pad follows the cube further
     lateral_stiffness_nm_per_rad: float = 0.30
     chamber_area_m2: float = 1.2e-4  # effective pressurised area of one chamber's cross-section
     chamber_arm_m: float = 0.006  # lever from the neutral (strain-limiting) layer to the area's centre

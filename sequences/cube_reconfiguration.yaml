@@ -46,9 +46,9 @@ skills:
     demo: {translate_m: 0.01, axis: x, over_s: 2.0}
     target_dims: [ring.strain.twist, ring.strain.proximal, ring.strain.distal]
     actuators: [thumb.scaffold.2, thumb.scaffold.3, little.proximal, little.distal]
-    threshold: 0.04
+    threshold: 0.025
     probe_amplitude: 0.02
-    max_step: 0.04
+    max_step: 0.03
     patience: 2
     broyden: true
     target_mode: change

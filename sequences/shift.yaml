@@ -22,9 +22,9 @@ skills:
     demo: {translate_m: 0.01, axis: x, over_s: 2.0}
     target_dims: [ring.strain.twist, ring.strain.proximal, ring.strain.distal]
     actuators: [thumb.scaffold.2, thumb.scaffold.3, little.proximal, little.distal]
-    threshold: 0.04
+    threshold: 0.025
     probe_amplitude: 0.02
-    max_step: 0.04  # twice the probe: with steps as small as the probes the cube crept back at 300°
+    max_step: 0.03  # 1.5× the probe: 0.04 overshot at 180–210° and the ring pad slipped; steps as small as the probes crept back at 300°
     patience: 2
     broyden: true
     target_mode: change  # the demonstrated change of Δs, from wherever the skill starts (see docs)
