@@ -16,7 +16,8 @@ import json
 import random
 import signal
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from multiprocessing import get_context
 from pathlib import Path
@@ -163,8 +164,10 @@ def map_jobs(worker: Callable[[Any], T], jobs: list[Any], workers: int,
             if progress:
                 progress(k + 1, len(jobs))
         return results
-    pool = get_context("spawn").Pool(workers, initializer=_ignore_sigint)
+    pool = None
     try:
+        with _sigint_blocked():  # the workers start with Ctrl-C held back, so none dies of it while importing
+            pool = get_context("spawn").Pool(workers, initializer=_ignore_sigint)
         results = []
         for k, result in enumerate(pool.imap(worker, jobs)):
             results.append(result)
@@ -172,15 +175,38 @@ def map_jobs(worker: Callable[[Any], T], jobs: list[Any], workers: int,
                 progress(k + 1, len(jobs))
         pool.close()
     except BaseException:
-        pool.terminate()
+        if pool is not None:
+            pool.terminate()
         raise
     finally:
-        pool.join()
+        if pool is not None:
+            pool.join()
     return results
+
+
+@contextmanager
+def _sigint_blocked() -> Iterator[None]:
+    """SIGINT blocked in this thread while the pool spawns its workers; the workers inherit the mask.
+
+    A Ctrl-C that arrives meanwhile stays pending: the parent takes it as soon as the pool exists (and
+    terminates it), while each worker discards it once it ignores SIGINT. Without this, a worker that
+    was still importing when the terminal's SIGINT reached the process group died of it, and the pool
+    hung in terminate (seen once in a loaded test run).
+    """
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
 
 
 def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # a pending Ctrl-C is discarded now
 
 
 def _worker(job: tuple[str, tuple[str, ...], int, str | None, str]) -> dict[str, Any]:

@@ -63,14 +63,15 @@ def test_ctrl_c_during_a_demonstration_ends_the_run_at_once_and_stores_nothing(t
     assert not memory.exists() and not list(tmp_path.rglob("*.tmp"))
 
 
-def test_ctrl_c_in_an_experiments_pool_ends_it_at_once_with_no_process_left(tmp_path):
+@pytest.mark.parametrize("after_s", [0.05, 2.0])  # while the spawned workers still import; once they sleep
+def test_ctrl_c_in_an_experiments_pool_ends_it_at_once_with_no_process_left(tmp_path, after_s):
     """As a terminal sends it: SIGINT to the whole process group, workers included."""
     script = ("import time; from funnels.experiments import map_jobs; print('pool', flush=True); "
               "map_jobs(time.sleep, [30.0] * 4, 2)")
     process = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True,
                                start_new_session=True, env={**os.environ, "PYTHONPATH": str(ROOT)})
     assert process.stdout is not None and process.stdout.readline().strip() == "pool"
-    time.sleep(2.0)  # the spawned workers are up and sleeping
+    time.sleep(after_s)
     os.killpg(process.pid, signal.SIGINT)
     sent = time.perf_counter()
     process.wait(timeout=30)
