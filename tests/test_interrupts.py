@@ -19,10 +19,19 @@ from funnels.interrupt import Sigint
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def _as_a_shell_starts_it() -> None:
+    """In the child before exec: SIGINT at its default and unblocked, as a terminal's shell starts a
+    command. The test process may have inherited or set another disposition (pytest-xdist's workers
+    ignore SIGINT), and an ignored SIGINT stays ignored across exec: Python then never raises
+    KeyboardInterrupt, and the test would measure the test runner, not the command."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+
+
 def _start(args: list[str], cwd: Path, **env: str) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "funnels.cli", *args], cwd=cwd, text=True,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            env={**os.environ, "PYTHONPATH": str(ROOT), **env})
+                            env={**os.environ, "PYTHONPATH": str(ROOT), **env}, preexec_fn=_as_a_shell_starts_it)
 
 
 def _interrupt_after(process: subprocess.Popen, stream, words: str) -> float:
@@ -69,7 +78,8 @@ def test_ctrl_c_in_an_experiments_pool_ends_it_at_once_with_no_process_left(tmp_
     script = ("import time; from funnels.experiments import map_jobs; print('pool', flush=True); "
               "map_jobs(time.sleep, [30.0] * 4, 2)")
     process = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True,
-                               start_new_session=True, env={**os.environ, "PYTHONPATH": str(ROOT)})
+                               start_new_session=True, env={**os.environ, "PYTHONPATH": str(ROOT)},
+                               preexec_fn=_as_a_shell_starts_it)
     assert process.stdout is not None and process.stdout.readline().strip() == "pool"
     time.sleep(after_s)
     os.killpg(process.pid, signal.SIGINT)
