@@ -93,6 +93,23 @@ def test_demonstrated_shift_is_reproduced_in_the_pinch_grasp_and_the_cube_moves_
     assert 0.0 <= report["object_max_drop_m"] < 0.01  # nor sank on the way (world z, over every tick)
 
 
+def test_the_shift_learnt_at_4_5_cm_palm_up_moves_a_held_out_cube_at_a_held_out_angle(calibration_cache, tmp_path):
+    """Issue 16's generalisation, on a variation no experiment runs: 4.2 cm at 45°, from the frozen 4.5 cm
+    memory, judged by the cube (at least 5 mm along the demonstrated +x, tilted at most 15°)."""
+    memory = tmp_path / "m.npz"
+    path = ROOT / "sequences" / "shift.yaml"
+    run_sequence(load_sequence(path, [f"skills.shift.memory={memory}"]),
+                 RunOptions(cache_dir=calibration_cache, echo=lambda line: None))
+    sequence = load_sequence(path, [f"skills.shift.memory={memory}", "scene.cube_width_m=0.042",
+                                    "scene.palm_inclination_deg=45"])
+    report = run_sequence(sequence, RunOptions(cache_dir=calibration_cache, frozen=True, echo=lambda line: None))
+    shift = report["skills"][0]
+    assert shift["status"] == "SUCCESS", shift["reason"]
+    assert shift["jacobians_probed"] == 0  # the stored Jacobian carried over
+    assert shift["object_delta"]["translation_m"][0] >= 0.005, shift["object_delta"]
+    assert shift["object_delta"]["tilt_deg"] <= 15
+
+
 def test_change_target_moves_the_cube_where_an_absolute_target_is_already_met(calibration_cache, tmp_path):
     """Palm turned 90° (gravity towards the little finger), the shift learnt palm up.
 
