@@ -189,9 +189,9 @@ def _sigint_blocked() -> Iterator[None]:
     """SIGINT blocked in this thread while the pool spawns its workers; the workers inherit the mask.
 
     A Ctrl-C that arrives meanwhile stays pending: the parent takes it as soon as the pool exists (and
-    terminates it), while each worker discards it once it ignores SIGINT. Without this, a worker that
-    was still importing when the terminal's SIGINT reached the process group died of it, and the pool
-    hung in terminate (seen once in a loaded test run).
+    terminates it), while each worker discards it once it ignores SIGINT. Without this, a worker still
+    importing when the terminal's SIGINT reached the process group would die of it while the pool was
+    starting (the likelier of two causes of a hang seen once in a test run; not reproduced since).
     """
     if not hasattr(signal, "pthread_sigmask"):
         yield
@@ -360,6 +360,14 @@ def _robust_job(job: tuple[str, int, str | None, str, tuple[str, ...]]) -> list[
     return rows
 
 
+def _robust_error_row(error: JobError, seed: int) -> dict[str, Any]:
+    """The robustness row of a start whose job failed twice on the cluster: ERROR and why, no figures."""
+    nan = float("nan")
+    return {"seed": seed, "offset_x_mm": nan, "offset_y_mm": nan, "yaw_deg": nan, "run_status": "ERROR", "skill": "-",
+            "status": "ERROR", "jacobians_probed": "", "jacobians_reused": "", "ticks": "", "dx_mm": nan, "dy_mm": nan,
+            "dz_mm": nan, "turn_deg": nan, "tilt_deg": nan, "reason": error.reason}
+
+
 def run_robustness(file: Path, out: Path, seeds: int, workers: int, cache_dir: Path | None = None,
                    progress: Callable[[int, int], None] | None = None,
                    overrides: tuple[str, ...] = (), first_seed: int = 0,
@@ -371,12 +379,9 @@ def run_robustness(file: Path, out: Path, seeds: int, workers: int, cache_dir: P
     with tempfile.TemporaryDirectory() as folder:
         jobs = [(str(file), k, str(cache_dir), folder, overrides) for k in range(first_seed, first_seed + seeds)]
         results = map_jobs(_robust_job, jobs, workers, progress, cluster, shipped=(cache_dir,))
-    nan = float("nan")
-    rows = [row for job, result in zip(jobs, results, strict=True) for row in (
-        [{"seed": job[1], "offset_x_mm": nan, "offset_y_mm": nan, "yaw_deg": nan, "run_status": "ERROR", "skill": "-",
-          "status": "ERROR", "jacobians_probed": "", "jacobians_reused": "", "ticks": "", "dx_mm": nan, "dy_mm": nan,
-          "dz_mm": nan, "turn_deg": nan, "tilt_deg": nan, "reason": result.reason}]
-        if isinstance(result, JobError) else result)]
+    rows: list[dict[str, Any]] = []
+    for job, result in zip(jobs, results, strict=True):
+        rows += [_robust_error_row(result, job[1])] if isinstance(result, JobError) else result
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, ROBUSTNESS_FIELDS, lineterminator="\n")
     writer.writeheader()

@@ -151,7 +151,7 @@ def run_sequence(sequence: Sequence, options: RunOptions, rig: Rig | None = None
         rig = rig or build_rig(sequence, options.seed, options.cache_dir, show_progress=options.live)
     except ModelFileError:
         raise  # bad input (a crafted calibration): exit 2, nothing written
-    except (Exception, KeyboardInterrupt) as error:  # a plant fault: the grasp did not hold the cube
+    except (Exception, KeyboardInterrupt) as error:  # a plant fault (the grasp did not hold), Ctrl-C, or a bug
         return _failed_before_the_tree(sequence, options, wall_start, *_stopped_by(
             error, "plant fault while forming the scene", "while forming the scene (calibration included)"))
     try:
