@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 from funnels.experiments import run_robustness
-from hand.scenes import calibrate_hand
+from hand.free_motion import calibrate_hand
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -18,7 +18,9 @@ from rich.progress import Progress
 
 from funnels.deformation import FreeGroup, FreeMotionModel, StaleFormatError, fit_free_model
 
-Sampler = Callable[[FreeGroup], Iterable[tuple[np.ndarray, np.ndarray]]]
+# Given the groups, yields (group, actuation, sensors) in any order: a plant whose groups move
+# independently may sample them at once.
+Sampler = Callable[[list[FreeGroup]], Iterable[tuple[FreeGroup, np.ndarray, np.ndarray]]]
 Samples = dict[FreeGroup, tuple[np.ndarray, np.ndarray]]
 
 
@@ -57,20 +59,20 @@ def calibrate(actuators: tuple[str, ...], sensors: tuple[str, ...], groups: list
         f"calibrating the free-motion model ({sample_total(groups, sample_count)} free poses): "
         + (f"the {len(stale)} cached model(s) in {folder} were made for another hand or code" if stale
            else f"none cached in {folder}"))
-    samples: dict[FreeGroup, tuple[np.ndarray, np.ndarray]] = {}
+    rows: dict[FreeGroup, list[tuple[np.ndarray, np.ndarray]]] = {g: [] for g in groups}
     bar = show_progress and sys.stderr.isatty()  # a bar on a terminal; one line per stage otherwise
     stage = (say or (lambda line: print(line, file=sys.stderr, flush=True))) if not bar else (lambda line: None)
-    started = time.perf_counter()
+    started, done = time.perf_counter(), 0
     with Progress(disable=not bar, transient=True) as progress:
         task = progress.add_task("calibrating free motion", total=sum(sample_count(g) for g in groups))
-        for k, group in enumerate(groups, start=1):
-            rows = []
-            for pair in sample(group):
-                rows.append(pair)
-                progress.advance(task)
-            samples[group] = (np.array([a for a, _ in rows]), np.array([s for _, s in rows]))
-            stage(f"calibration {k}/{len(groups) + 1}: sampled {', '.join(group.actuators)} ({len(rows)} poses, "
-                  f"{time.perf_counter() - started:.0f} s)")
+        for group, a, s in sample(groups):
+            rows[group].append((a, s))
+            progress.advance(task)
+            if len(rows[group]) == sample_count(group):
+                done += 1
+                stage(f"calibration {done}/{len(groups) + 1}: sampled {', '.join(group.actuators)} "
+                      f"({len(rows[group])} poses, {time.perf_counter() - started:.0f} s)")
+    samples = {g: (np.array([a for a, _ in r]), np.array([s for _, s in r])) for g, r in rows.items()}
     model = fit_free_model(actuators, sensors, groups, samples, fingerprint, hidden)
     model.save(path)
     stage(f"calibration {len(groups) + 1}/{len(groups) + 1}: fitted the free-motion model, cached in {path} "

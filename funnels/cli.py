@@ -215,7 +215,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
 
     from rich.progress import Progress
 
-    from funnels.experiments import check_overrides, run_experiment, run_table_sliding, the_funnel
+    from funnels.experiments import check_overrides, chosen, run_experiment, run_table_sliding, the_funnel, variations
 
     if args.set and args.name == "table-sliding":
         print("funnels experiment table-sliding: --set is not taken (it runs two files and three objects)",
@@ -230,6 +230,10 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         except ImportError:
             print("funnels experiment: --cluster needs Ray: pip install 'funnels[cluster]'", file=sys.stderr)
             return EXIT_BAD_INPUT
+    if args.only and args.name in ("table-sliding", "robustness"):
+        print(f"funnels experiment {args.name}: --only is not taken (it names a variation of object-size, "
+              "inclination or disabled)", file=sys.stderr)
+        return EXIT_BAD_INPUT
     if args.name == "table-sliding":
         load_sequence(args.file)
         baseline = args.baseline or Path(args.file).with_name(Path(args.file).stem + "_open_loop.yaml")
@@ -257,9 +261,11 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         return EXIT_OK
     _load(args)  # bad input, overrides included, exits 2 before anything runs
     overrides = tuple(args.set or ())
+    only = tuple(args.only or ())
     try:
         check_overrides(args.name, overrides)
         the_funnel(Path(args.file), overrides)
+        chosen(variations(args.name, Path(args.file), overrides), only)
     except ValueError as error:
         print(f"funnels experiment {args.name}: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -269,7 +275,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         task = bar.add_task(f"{args.name}", total=None)
         rows = run_experiment(args.name, Path(args.file), out, workers, args.seed, args.cache,
                               progress=lambda done, total: bar.update(task, completed=done, total=total),
-                              overrides=overrides, cluster=args.cluster)
+                              overrides=overrides, cluster=args.cluster, only=only)
     ok = sum(r["status"] == "SUCCESS" for r in rows)
     print(json.dumps({"experiment": args.name, "succeeded": ok, "variations": len(rows),
                       "csv": str(out / f"{args.name}.csv"), "plot": str(out / f"{args.name}.png")}))
@@ -414,6 +420,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="run the jobs as Ray tasks: auto, ray://HOST:10001, or local (a Ray instance on this "
                         "machine for the run); pip install 'funnels[cluster]'")
     p.add_argument("--out", type=Path, default=None, help="output folder (default experiments/NAME)")
+    p.add_argument("--only", action="append", metavar="VARIATION", default=None,
+                   help="object-size, inclination, disabled: run only this variation (repeatable; e.g. 2.8, 270, "
+                        "'thumb.scaffold.2 + little.distal'); the skill is still learnt first")
     p.add_argument("--baseline", type=Path, default=None,
                    help="table-sliding: the sequence without feedback (default FILE's *_open_loop.yaml)")
     p.set_defaults(run=cmd_experiment)

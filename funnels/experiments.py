@@ -70,6 +70,22 @@ def variations(name: str, file: Path, overrides: tuple[str, ...] = ()) -> list[V
     raise ValueError(f"unknown experiment {name!r}: choose one of {', '.join(EXPERIMENTS)}")
 
 
+def chosen(varied: list[Variation], only: tuple[str, ...]) -> list[Variation]:
+    """The variations `--only` names (all when it names none), in the experiment's order.
+
+    A name is a label as the table prints it ("2.8 cm", "270°", "thumb.tip + little.distal") or the
+    label without its unit ("2.8", "270").
+    """
+    if not only:
+        return varied
+    names = {v.label: v for v in varied} | {v.label.removesuffix(" cm").removesuffix("°"): v for v in varied}
+    unknown = [name for name in only if name.strip() not in names]
+    if unknown:
+        raise ValueError(f"--only {unknown[0]!r} is not one of its variations: {', '.join(v.label for v in varied)}")
+    wanted = {names[name.strip()].label for name in only}
+    return [v for v in varied if v.label in wanted]
+
+
 def _run(file: Path, overrides: tuple[str, ...], seed: int, cache_dir: Path | None, memory: Path,
          frozen: bool) -> dict[str, Any]:
     """One run in this process; returns its row and the plotted dimension's trace."""
@@ -223,20 +239,21 @@ def check_overrides(name: str, overrides: tuple[str, ...]) -> None:
 
 def run_experiment(name: str, file: Path, out: Path, workers: int, seed: int = 0, cache_dir: Path | None = None,
                    progress: Callable[[int, int], None] | None = None,
-                   overrides: tuple[str, ...] = (), cluster: str | None = None) -> list[dict[str, Any]]:
-    """Learns the skill in the base scene, then runs every variation from that memory.
+                   overrides: tuple[str, ...] = (), cluster: str | None = None,
+                   only: tuple[str, ...] = ()) -> list[dict[str, Any]]:
+    """Learns the skill in the base scene, then runs every variation (or those `only` names) from that memory.
 
     `overrides` (`--set`) change the file for the learning and for every variation alike; each
     variation's own field is applied after them. They may not set the field the experiment varies.
     """
     check_overrides(name, overrides)
+    varied = chosen(variations(name, file, overrides), only)  # a bad name fails before anything runs
     out.mkdir(parents=True, exist_ok=True)
     memory = (out / "memory-learnt.npz").resolve()
     if memory.exists():
         memory.unlink()
     cache_dir = cache_dir or default_cache_dir()  # named in every job, so a cluster can be sent it
     learnt = _run(file, overrides, seed, cache_dir, memory, frozen=False)
-    varied = variations(name, file, overrides)
     jobs = [(str(file), (*overrides, *v.overrides), seed, str(cache_dir), str(memory)) for v in varied]
     results = map_jobs(_worker, jobs, workers, progress, cluster, shipped=(cache_dir, memory))
     rows = [{"variation": v.label, **(_error_row(r, seed) if isinstance(r, JobError) else r)}

@@ -1,4 +1,4 @@
-"""Scenes: bodies composed into a task. The cube in the hand, and free-motion sampling.
+"""Scenes: bodies composed into a task. The cube in the hand (free motion: `hand.free_motion`).
 
 The cube scene is the paper's Fig. 1a: a cube held between the thumb and the middle and ring
 fingers from a fixed initial inflation. The grasp is formed the way an operator would: the cube is
@@ -7,20 +7,14 @@ held in place (gravity off) while the hand inflates to the initial actuation, th
 
 from __future__ import annotations
 
-import hashlib
-from collections.abc import Iterator
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-import funnels.deformation as deformation_module
-from funnels.calibration import calibrate
-from funnels.deformation import FreeGroup, FreeMotionModel
 from funnels.plant import PlantFault
 from hand.simulation import HandSimulation, Pose
-from hand.spec import DEFAULT_HAND, STRAIN_KINDS, HandSpec
+from hand.spec import DEFAULT_HAND, HandSpec
 
 CUBE = "cube"
 LOST_DISTANCE_M = 0.06
@@ -151,74 +145,3 @@ class CubeScene(HandSimulation):
             distance = float(np.linalg.norm(self.cube_pose().position_m - self.start_pose.position_m))
             if distance > LOST_DISTANCE_M:
                 raise PlantFault(f"object lost: the cube is {distance * 100:.0f} cm from where the grasp held it")
-
-
-FREE_LEVELS = {1: 17, 2: 9}  # per number of actuators in a group: 17 levels, or a 9×9 grid
-FREE_SETTLE_S = 0.6  # each grid point is read after this long at its actuation
-FREE_MLP_HIDDEN = (5, 3)  # the paper's free-motion network
-FREE_MOTION_SOURCES = ("spec.py", "model.py", "pneumatics.py", "sensors.py", "simulation.py", "bullet.py",
-                       "scenes.py")  # the code free motion depends on: a change re-makes the calibration
-
-
-def calibration_fingerprint(spec: HandSpec) -> str:
-    """What shapes the free-motion model: the hand's numbers, the code that simulates free motion and
-    the code that fits it, the grid, the settle time and the network's size. A cache under another
-    fingerprint is stale."""
-    digest = hashlib.sha256()
-    for name in FREE_MOTION_SOURCES:
-        digest.update((Path(__file__).parent / name).read_bytes())
-    digest.update(Path(deformation_module.__file__).read_bytes())  # the MLP and its fit
-    levels = "-".join(str(v) for v in FREE_LEVELS.values())
-    hidden = "x".join(str(h) for h in FREE_MLP_HIDDEN)
-    return f"{spec.fingerprint()}-{digest.hexdigest()[:12]}-l{levels}-s{FREE_SETTLE_S:g}-h{hidden}"
-
-
-def free_groups(spec: HandSpec) -> list[FreeGroup]:
-    """Which actuators move which sensors with nothing touching the hand (the paper's per-actuator models)."""
-    groups = [FreeGroup((f"{f.name}.proximal", f"{f.name}.distal"),
-                        tuple(f"{f.name}.strain.{k}" for k in STRAIN_KINDS)) for f in spec.fingers]
-    groups.append(FreeGroup(("thumb.tip",), tuple(f"thumb.strain.{k}" for k in STRAIN_KINDS)))
-    groups += [FreeGroup((b.name,), (f"thumb.bend.{i}",)) for i, b in enumerate(spec.thumb.scaffold, start=1)]
-    return groups
-
-
-def grid_points(n_actuators: int, levels: int) -> list[tuple[float, ...]]:
-    """A dense grid over 0..1, walked as a serpentine so each point starts from its neighbour's pose."""
-    grid = np.linspace(0.0, 1.0, levels)
-    if n_actuators == 1:
-        return [(float(g),) for g in grid]
-    return [(float(g1), float(g2)) for i, g1 in enumerate(grid) for g2 in (grid if i % 2 == 0 else grid[::-1])]
-
-
-def free_motion_samples(spec: HandSpec, actuators: tuple[str, ...], points: list[tuple[float, ...]],
-                        settle_s: float = FREE_SETTLE_S) -> Iterator[tuple[np.ndarray, np.ndarray]]:
-    """(actuation, sensors) pairs of the hand with no object, one per point, the rest vented.
-
-    Gravity is on and the palm up: the free model is what the hand reads with nothing touching it.
-    """
-    sim = HandSimulation(spec, gravity=True)
-    try:
-        index = [spec.actuators.index(a) for a in actuators]
-        for point in points:
-            a = np.zeros(len(spec.actuators))
-            a[index] = point
-            sim.command(a)
-            sim.advance(settle_s)
-            yield a, sim.read()
-    finally:
-        sim.close()
-
-
-def calibrate_hand(spec: HandSpec = DEFAULT_HAND, cache_dir: Path | None = None,
-                   show_progress: bool = True) -> FreeMotionModel:
-    """The hand's free-motion model: a 9×9 grid per finger, 17 levels per single actuator; cached."""
-    groups = free_groups(spec)
-
-    def sample(group: FreeGroup) -> Iterator[tuple[np.ndarray, np.ndarray]]:
-        n = len(group.actuators)
-        return free_motion_samples(spec, group.actuators, grid_points(n, FREE_LEVELS[n]))
-
-    model, _ = calibrate(spec.actuators, spec.sensors, groups, sample,
-                         lambda g: FREE_LEVELS[len(g.actuators)] ** len(g.actuators),
-                         calibration_fingerprint(spec), cache_dir, show_progress, hidden=FREE_MLP_HIDDEN)
-    return model

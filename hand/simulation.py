@@ -206,6 +206,33 @@ class HandSimulation:
             self.step()
         self.check_penetration()
 
+    # ----------------------------------------------------------------- branches
+    def branch_tops(self) -> list[int]:
+        """For each compliant joint, the topmost compliant joint on its way to the wrist (itself if none).
+
+        On a fixed base the joints under different tops are independent: the inertia matrix of a tree
+        whose root cannot move is block-diagonal by branch, so with no contact one branch's motion
+        exerts nothing on another's. Free-motion calibration samples such branches at once.
+        """
+        if not self.fixed_base:
+            raise ValueError("branches are independent only when the hand's base is fixed")
+        c, model_index = self.client, {pid: k for k, pid in enumerate(self._joint_ids)}
+        tops = []
+        for pid in self._joint_ids:
+            top, link = pid, pid
+            while link >= 0:
+                if link in model_index:
+                    top = link
+                link = c.getJointInfo(self.hand, link)[16]  # the parent link's index
+            tops.append(model_index[top])
+        return tops
+
+    def restart_branch(self, joints: list[int], actuators: list[int]) -> None:
+        """These joints and chambers as a new world has them: straight, still and vented (commands kept)."""
+        for k in joints:
+            self.client.resetJointState(self.hand, self._joint_ids[k], 0.0, 0.0)
+        self.valves.air_mass_kg[actuators] = self.valves.vented_kg[actuators]
+
     # ----------------------------------------------------------------- physics
     def joint_state(self) -> tuple[np.ndarray, np.ndarray]:
         states = self.client.getJointStates(self.hand, self._joint_ids)

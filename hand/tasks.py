@@ -128,8 +128,9 @@ class CubeTask(Task):
         return errors
 
     def build_rig(self, scene: CubeScene, seed: int, cache_dir: Path | None, show_progress: bool) -> Rig:
+        from hand.free_motion import calibrate_hand
         from hand.render import render_frame
-        from hand.scenes import CUBE, CubeSceneConfig, calibrate_hand
+        from hand.scenes import CUBE, CubeSceneConfig
         from hand.scenes import CubeScene as Simulation
 
         offset = np.asarray(scene.cube_offset_m) + seeded_offset(seed, scene.start_jitter_m)
@@ -221,8 +222,8 @@ class TableTask(Task):
         return _unknown_actuators(scene.disabled_actuators, ("scene", "disabled_actuators"), names)
 
     def build_rig(self, scene: TableScene, seed: int, cache_dir: Path | None, show_progress: bool) -> Rig:
+        from hand.free_motion import calibrate_hand
         from hand.render import render_world
-        from hand.scenes import calibrate_hand
         from hand.table import TableScene as Simulation
 
         free = calibrate_hand(cache_dir=cache_dir, show_progress=show_progress)

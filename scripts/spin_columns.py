@@ -23,7 +23,8 @@ from __future__ import annotations
 import numpy as np
 
 from hand.demonstrator import Demonstration, demonstrate, minimum_jerk
-from hand.scenes import CUBE, CubeScene, CubeSceneConfig, calibrate_hand
+from hand.free_motion import calibrate_hand
+from hand.scenes import CUBE, CubeScene, CubeSceneConfig
 from hand.sensors import nominal_ranges
 from hand.simulation import Pose
 

@@ -1,13 +1,20 @@
 """Shared fixtures: one free-motion calibration of the simulated hand per test session."""
 
+import os
 from pathlib import Path
+
+# pytest-xdist runs a worker on every core and each calibrates the hand once. OpenBLAS's own
+# threads then spin against the other worker's: two calibrations at once took 55 s each instead of
+# 16 s alone, the fit 41 s instead of 5 s. Set here, before numpy loads in the workers (they inherit
+# it); the fitted model is bit-identical with one thread.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import pytest
 
 
 @pytest.fixture(scope="session")
 def calibration_cache(tmp_path_factory) -> Path:
-    from hand.scenes import calibrate_hand
+    from hand.free_motion import calibrate_hand
 
     cache = tmp_path_factory.mktemp("calibration")
     calibrate_hand(cache_dir=cache, show_progress=False)

@@ -14,11 +14,13 @@ def test_inclination_on_a_local_ray_instance_gives_the_local_pools_csv_byte_for_
                                                                                    capsys):
     shift = str(ROOT / "sequences" / "shift.yaml")
     common = ["--cache", str(calibration_cache), "--set", f"skills.shift.memory={tmp_path}/m.npz"]
+    common += ["--only", "90", "--only", "270"]  # one that succeeds, one that probes 5 Jacobians and fails
     assert main(["experiment", "inclination", shift, "--workers", "2", "--out", str(tmp_path / "pool"), *common]) == 0
     assert main(["experiment", "inclination", shift, "--cluster", "local", "--workers", "2",
                  "--out", str(tmp_path / "ray"), *common]) == 0
     pool, on_ray = ((tmp_path / d / "inclination.csv").read_bytes() for d in ("pool", "ray"))
-    assert on_ray == pool and pool.count(b"\n") == 13  # a header and the 12 inclinations
+    assert on_ray == pool and pool.count(b"\n") == 3  # a header and the two inclinations
+    assert [line.split(b",")[0] for line in pool.splitlines()[1:]] == ["90°".encode(), "270°".encode()]
     assert not ray.is_initialized()  # `local` stopped the instance it started
 
 

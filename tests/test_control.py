@@ -429,9 +429,9 @@ def test_calibration_is_cached_by_fingerprint_and_a_stale_cache_is_remade_with_a
     group = FreeGroup(("a0",), ("s0",))
     calls = []
 
-    def sample(g):
-        calls.append(g)
-        return [(np.array([x]), np.array([np.tanh(x)])) for x in np.linspace(0, 1, 9)]
+    def sample(groups):
+        calls.append(groups)
+        return [(g, np.array([x]), np.array([np.tanh(x)])) for g in groups for x in np.linspace(0, 1, 9)]
 
     said: list[str] = []
     args = (("a0",), ("s0",), [group], sample, lambda g: 9)
@@ -448,19 +448,19 @@ def test_calibration_is_cached_by_fingerprint_and_a_stale_cache_is_remade_with_a
 def test_the_hands_calibration_fingerprint_covers_its_code_grid_settle_time_and_network(monkeypatch):
     import dataclasses
 
-    import hand.scenes as scenes
+    import hand.free_motion as free_motion
     from hand.spec import DEFAULT_HAND
 
-    base = scenes.calibration_fingerprint(DEFAULT_HAND)
-    assert base == scenes.calibration_fingerprint(DEFAULT_HAND)
+    base = free_motion.calibration_fingerprint(DEFAULT_HAND)
+    assert base == free_motion.calibration_fingerprint(DEFAULT_HAND)
     changed = dataclasses.replace(DEFAULT_HAND, integration=dataclasses.replace(
         DEFAULT_HAND.integration, physics_hz=DEFAULT_HAND.integration.physics_hz * 2))
-    assert scenes.calibration_fingerprint(changed) != base
+    assert free_motion.calibration_fingerprint(changed) != base
     for name, value in (("FREE_SETTLE_S", 0.9), ("FREE_MLP_HIDDEN", (6, 3)), ("FREE_LEVELS", {1: 9, 2: 9}),
                         ("FREE_MOTION_SOURCES", ("spec.py",))):
         with monkeypatch.context() as m:
-            m.setattr(scenes, name, value)
-            assert scenes.calibration_fingerprint(DEFAULT_HAND) != base, name
+            m.setattr(free_motion, name, value)
+            assert free_motion.calibration_fingerprint(DEFAULT_HAND) != base, name
 
 
 def test_the_empirical_normaliser_spans_calibration_and_demonstration_and_names_its_fallbacks():
@@ -556,9 +556,9 @@ def test_a_crafted_calibration_is_refused_naming_the_file_and_an_old_format_is_r
 
     calls = []
 
-    def sample(g):
-        calls.append(g)
-        return [(np.array([x]), np.array([np.tanh(x)])) for x in np.linspace(0, 1, 9)]
+    def sample(groups):
+        calls.append(groups)
+        return [(g, np.array([x]), np.array([np.tanh(x)])) for g in groups for x in np.linspace(0, 1, 9)]
 
     args = (("a0",), ("s0",), [FreeGroup(("a0",), ("s0",))], sample, lambda g: 9, "hand-A", tmp_path, False)
     model, _ = calibrate(*args, say=lambda line: None)

@@ -17,7 +17,8 @@ from funnels.memory import FunnelMemory
 from funnels.tree.executor import RunOptions, run_sequence
 from funnels.tree.loader import load_sequence
 from hand.demonstrator import Demonstration, demonstrate
-from hand.scenes import CUBE, CubeScene, calibrate_hand, free_groups, free_motion_samples
+from hand.free_motion import calibrate_hand, free_groups, free_motion_samples_at_once
+from hand.scenes import CUBE, CubeScene
 from hand.sensors import nominal_ranges
 from hand.spec import DEFAULT_HAND
 
@@ -34,32 +35,35 @@ def free(calibration_cache):
 
 def test_free_model_fits_held_out_free_motion_of_every_finger(free):
     rng = np.random.default_rng(11)
-    for group in free_groups(DEFAULT_HAND)[:5]:  # the four fingers and the thumb tip
-        # random jumps across the whole range need seconds to settle; the grid walk takes small steps
-        points = [tuple(rng.uniform(0.05, 0.95, len(group.actuators))) for _ in range(8)]
-        rows = [DEFAULT_HAND.sensors.index(s) for s in group.sensors]
-        truth, predicted = [], []
-        for a, s in free_motion_samples(DEFAULT_HAND, group.actuators, points, settle_s=4.0):
-            truth.append(s[rows])
-            predicted.append(free.predict(a)[rows])
-        truth, predicted = np.array(truth), np.array(predicted)
-        r2 = 1 - np.sum((truth - predicted) ** 2) / np.sum((truth - truth.mean(0)) ** 2)
+    groups = free_groups(DEFAULT_HAND)[:5]  # the four fingers and the thumb tip
+    # random jumps across the whole range need seconds to settle; the grid walk takes small steps
+    points = {g: [tuple(rng.uniform(0.05, 0.95, len(g.actuators))) for _ in range(8)] for g in groups}
+    truth: dict = {g: [] for g in groups}
+    predicted: dict = {g: [] for g in groups}
+    for group, a, s in free_motion_samples_at_once(DEFAULT_HAND, groups, points, settle_s=4.0):
+        rows = [DEFAULT_HAND.sensors.index(n) for n in group.sensors]
+        truth[group].append(s[rows])
+        predicted[group].append(free.predict(a)[rows])
+    for group in groups:
+        t, p = np.array(truth[group]), np.array(predicted[group])
+        r2 = 1 - np.sum((t - p) ** 2) / np.sum((t - t.mean(0)) ** 2)
         assert r2 >= 0.99, (group.actuators, r2)
 
 
 def test_free_model_is_within_2_percent_of_span_on_its_grid_and_in_the_vented_corner(free):
     """Issue 13: everywhere in the actuation box, vented corner included (v1 missed it by 28 %)."""
-    from hand.scenes import FREE_LEVELS, grid_points
+    from hand.free_motion import FREE_LEVELS, grid_points
 
     span = nominal_ranges(DEFAULT_HAND, CubeScene().model)
     rng = np.random.default_rng(5)
-    for group in free_groups(DEFAULT_HAND):
-        n = len(group.actuators)
-        points = grid_points(n, FREE_LEVELS[n]) + [tuple(rng.uniform(0.0, 0.05, n)) for _ in range(5)]
-        rows = [DEFAULT_HAND.sensors.index(s) for s in group.sensors]
-        worst = max(float(np.max(np.abs(s[rows] - free.predict(a)[rows]) / span[rows]))
-                    for a, s in free_motion_samples(DEFAULT_HAND, group.actuators, points))
-        assert worst < 0.02, (group.actuators, worst)
+    groups = free_groups(DEFAULT_HAND)
+    points = {g: grid_points(len(g.actuators), FREE_LEVELS[len(g.actuators)])
+              + [tuple(rng.uniform(0.0, 0.05, len(g.actuators))) for _ in range(5)] for g in groups}
+    worst = dict.fromkeys(groups, 0.0)
+    for group, a, s in free_motion_samples_at_once(DEFAULT_HAND, groups, points):
+        rows = [DEFAULT_HAND.sensors.index(n) for n in group.sensors]
+        worst[group] = max(worst[group], float(np.max(np.abs(s[rows] - free.predict(a)[rows]) / span[rows])))
+    assert max(worst.values()) < 0.02, worst
 
 
 @pytest.mark.parametrize("name", ["shift.yaml", "cube_reconfiguration.yaml", "shift_palm.yaml"])

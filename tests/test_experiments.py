@@ -4,7 +4,7 @@ from pathlib import Path
 
 import pytest
 
-from funnels.experiments import run_experiment, run_robustness, start_perturbation, variations
+from funnels.experiments import chosen, run_experiment, run_robustness, start_perturbation, variations
 
 DATA = Path(__file__).resolve().parent / "data"
 ROOT = Path(__file__).resolve().parents[1]
@@ -26,6 +26,24 @@ def test_results_are_the_same_for_one_and_two_workers(tmp_path):
     assert by_label["p"]["status"] == "FAILURE" and by_label["p + q + r"]["status"] == "FAILURE"
     assert by_label["p"]["jacobians"] == 5 and by_label["p"]["jacobians_probed"] >= 1  # it probed anew
     assert (tmp_path / "one" / "disabled.png").stat().st_size > 10_000
+
+
+def test_only_runs_the_named_variations_in_the_experiments_order_and_a_wrong_name_exits_2(tmp_path, capsys):
+    from funnels.cli import main
+
+    rows = run_experiment("disabled", DATA / "linear_reach.yaml", tmp_path / "some", workers=1, only=("q + r", "p"))
+    assert [r["variation"] for r in rows] == ["p", "q + r"]
+    csv_rows = (tmp_path / "some" / "disabled.csv").read_text().splitlines()[1:]
+    assert [line.split(",")[0] for line in csv_rows] == ["p", "q + r"]
+    widths = [v.label for v in chosen(variations("object-size", DATA / "linear_reach.yaml"), ("2.8", "6.0 cm"))]
+    assert widths == ["2.8 cm", "6.0 cm"]
+    assert [v.label for v in chosen(variations("inclination", DATA / "linear_reach.yaml"), ("270",))] == ["270°"]
+    out = tmp_path / "never"
+    assert main(["experiment", "inclination", str(DATA / "linear_reach.yaml"), "--only", "275", "--out", str(out)]) == 2
+    said = capsys.readouterr().err
+    assert "--only '275' is not one of its variations" in said and "270°" in said
+    assert not out.exists()  # refused before anything ran
+    assert main(["experiment", "robustness", str(DATA / "linear_reach.yaml"), "--only", "p"]) == 2
 
 
 def test_overrides_change_the_learning_and_every_variation_but_not_the_varied_field(tmp_path):

@@ -259,3 +259,33 @@ def test_pad_kinematics_put_a_vented_fingers_pad_at_its_tip_facing_out_of_the_pa
     np.testing.assert_allclose(local, expected, atol=1e-3)
     np.testing.assert_allclose(palm.inv().apply(normal), [0.0, 0.0, 1.0], atol=1e-3)  # straight, pad up
     sim.close()
+
+
+def test_free_motion_lanes_follow_the_kinematic_tree_and_sampling_them_at_once_is_sampling_them_apart():
+    """The calibration walks independent branches in one world; each group must read as in its own."""
+    from hand.free_motion import free_groups, free_motion_lanes, free_motion_samples, free_motion_samples_at_once
+
+    groups = free_groups(DEFAULT_HAND)
+    sim = HandSimulation(DEFAULT_HAND)
+    try:
+        lanes = [[g.actuators[0] for g in lane] for lane in free_motion_lanes(sim, groups)]
+    finally:
+        sim.close()
+    # every finger hangs from the rigid palm on its own; the thumb's chambers are stacked, one lane
+    assert sorted(lanes) == sorted([["index.proximal"], ["middle.proximal"], ["ring.proximal"], ["little.proximal"],
+                                    ["thumb.tip", "thumb.scaffold.1", "thumb.scaffold.2", "thumb.scaffold.3"]])
+    chosen = [g for g in groups if g.actuators[0] in ("index.proximal", "thumb.tip", "thumb.scaffold.1")]
+    rng = np.random.default_rng(3)
+    points = {g: [tuple(rng.uniform(0.0, 1.0, len(g.actuators))) for _ in range(4)] for g in chosen}
+    together: dict = {g: [] for g in chosen}
+    for group, a, s in free_motion_samples_at_once(DEFAULT_HAND, chosen, points):
+        together[group].append((a, s))
+    span = nominal_ranges(DEFAULT_HAND, sim.model)
+    for group in chosen:  # the scaffold starts after the tip, in a restarted branch
+        apart = list(free_motion_samples(DEFAULT_HAND, group.actuators, points[group]))
+        assert len(together[group]) == len(apart) == 4
+        for (a1, s1), (a2, s2) in zip(together[group], apart, strict=True):
+            np.testing.assert_array_equal(a1, a2)
+            assert np.max(np.abs(s1 - s2) / span) < 1e-4, group.actuators  # the solver's tolerance, not physics
+        moved = np.ptp([s for _, s in together[group]], axis=0) / span
+        assert moved.max() > 0.1  # the group really moved its sensors
