@@ -289,3 +289,20 @@ def test_free_motion_lanes_follow_the_kinematic_tree_and_sampling_them_at_once_i
             assert np.max(np.abs(s1 - s2) / span) < 1e-4, group.actuators  # the solver's tolerance, not physics
         moved = np.ptp([s for _, s in together[group]], axis=0) / span
         assert moved.max() > 0.1  # the group really moved its sensors
+
+
+@pytest.mark.parametrize("width_m", [0.045, 0.06])
+def test_an_open_loop_swing_shifts_the_pinched_cube_a_centimetre_and_the_gait_passes_it_to_the_little_finger(width_m):
+    """Issue 14, item 5 (b) and (c): the plant can do what the shift and gait funnels must learn."""
+    from hand.open_loop import find_shift, replay_shift_and_pass
+
+    swing = find_shift(width_m)
+    assert swing is not None and 0.0 < swing <= 0.6
+    result = replay_shift_and_pass(width_m, swing)
+    shift, passed = result["shift"], result["pass"]
+    # judged by the cube: a centimetre towards the little finger, untilted, still pinched after a second's hold
+    assert shift["dx_mm"] >= 10.0 and shift["tilt_deg"] < 15.0 and shift["held"], shift
+    assert {"thumb", "ring"} <= set(shift["contacts_n"])
+    # after the ring finger deflates the cube rests on the little finger, off the ring finger, not dropped
+    assert "little" in passed["contacts_n"] and "ring" not in passed["contacts_n"], passed
+    assert passed["held"] and passed["dz_mm"] > -10.0 and passed["tilt_deg"] < 15.0

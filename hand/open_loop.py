@@ -1,0 +1,117 @@
+"""Open-loop paths that show what the plant can do before any feedback (issue 14, item 5).
+
+Each path is found by a deterministic search and judged by the cube, never by a sensor:
+- **shift**: from the pinch grasp, ramp the thumb's swing (0.03 a control period) until the cube
+  has moved at least 1 cm along +x (towards the little finger) with its tilt under 15° and still
+  held; then the found swing is replayed in a new scene and held for a second, and judged again.
+- **pass**: from the shifted cube, curl the little finger as the ring finger is curled in the
+  pinch, then deflate the ring finger (the paper's gait): the cube must end on the little finger,
+  off the ring finger, still held by the thumb, not dropped.
+
+These are not the skills: they show that the funnels have something to learn.
+`python scripts/open_loop_paths.py` runs them for the paper's widths and prints one JSON line each.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from hand.scenes import CUBE, CubeScene, CubeSceneConfig, initial_actuation_vector
+from hand.simulation import Pose
+
+PERIOD_S = 0.2
+SWING = "thumb.scaffold.2"
+SWING_STEP = 0.03  # a control period's step, as the shift funnel's largest
+SHIFT_M = 0.01  # issue 14: at least 1 cm towards the little finger
+MAX_TILT_DEG = 15.0
+MAX_DROP_M = 0.01
+
+
+@dataclass(frozen=True)
+class CubeMotion:
+    """How the cube moved from the grasp's pose, in the palm frame, and what holds it."""
+
+    dx_m: float
+    dy_m: float
+    dz_m: float
+    yaw_deg: float
+    tilt_deg: float
+    contacts_n: dict[str, float]
+
+    @property
+    def held(self) -> bool:
+        """Pinched: the thumb against at least one finger, and not dropped."""
+        fingers = set(self.contacts_n) - {"thumb", "palm"}
+        return "thumb" in self.contacts_n and bool(fingers) and self.dz_m > -MAX_DROP_M
+
+    def as_dict(self) -> dict[str, object]:
+        return {"dx_mm": round(self.dx_m * 1000, 1), "dy_mm": round(self.dy_m * 1000, 1),
+                "dz_mm": round(self.dz_m * 1000, 1), "yaw_deg": round(self.yaw_deg, 1),
+                "tilt_deg": round(self.tilt_deg, 1), "held": self.held,
+                "contacts_n": {k: round(v, 2) for k, v in sorted(self.contacts_n.items())}}
+
+
+def motion(scene: CubeScene, start: Pose) -> CubeMotion:
+    end = scene.cube_pose()
+    turn = end.rotation * start.rotation.inv()
+    x_axis, z_axis = turn.apply([1.0, 0.0, 0.0]), turn.apply([0.0, 0.0, 1.0])
+    dx, dy, dz = (float(v) for v in end.position_m - start.position_m)
+    return CubeMotion(dx, dy, dz, float(np.degrees(np.arctan2(x_axis[1], x_axis[0]))),
+                      float(np.degrees(np.arccos(np.clip(z_axis[2], -1.0, 1.0)))), scene.contacts(CUBE))
+
+
+def _ramp(scene: CubeScene, actuation: np.ndarray, name: str, target: float, step: float) -> None:
+    """Move one actuator to `target` by at most `step` a control period, as a controller would."""
+    i = scene.actuators.index(name)
+    while abs(actuation[i] - target) > 1e-9:
+        actuation[i] += float(np.clip(target - actuation[i], -step, step))
+        scene.command(actuation)
+        scene.advance(PERIOD_S)
+
+
+def _shifted(motion_: CubeMotion) -> bool:
+    return motion_.dx_m >= SHIFT_M and motion_.tilt_deg < MAX_TILT_DEG and motion_.held
+
+
+def find_shift(width_m: float, inclination_deg: float = 0.0, max_swing: float = 0.6) -> float | None:
+    """The smallest swing (a multiple of the step) that shifts the cube 1 cm, or None."""
+    scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, palm_inclination_deg=inclination_deg))
+    try:
+        start, actuation = scene.cube_pose(), initial_actuation_vector(scene.spec, scene.config.actuation)
+        i = scene.actuators.index(SWING)
+        while actuation[i] + SWING_STEP <= max_swing + 1e-9:
+            _ramp(scene, actuation, SWING, actuation[i] + SWING_STEP, SWING_STEP)
+            now = motion(scene, start)
+            if _shifted(now):
+                return round(float(actuation[i]), 4)
+            if not now.held:
+                return None
+        return None
+    finally:
+        scene.close()
+
+
+def replay_shift_and_pass(width_m: float, swing: float, inclination_deg: float = 0.0,
+                          hold_s: float = 1.0) -> dict[str, object]:
+    """The found swing from a new grasp, held; then the pass to the little finger. Judged by the cube."""
+    scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, palm_inclination_deg=inclination_deg))
+    try:
+        start, actuation = scene.cube_pose(), initial_actuation_vector(scene.spec, scene.config.actuation)
+        _ramp(scene, actuation, SWING, swing, SWING_STEP)
+        scene.advance(hold_s)
+        shift = motion(scene, start)
+        out: dict[str, object] = {"shift": {**shift.as_dict(), "succeeded": _shifted(shift)}}
+        ring = {n: float(actuation[scene.actuators.index(n)]) for n in ("ring.proximal", "ring.distal")}
+        _ramp(scene, actuation, "little.proximal", ring["ring.proximal"], 0.1)  # curled as the ring finger is
+        _ramp(scene, actuation, "little.distal", ring["ring.distal"], 0.1)
+        _ramp(scene, actuation, "ring.distal", 0.0, 0.1)  # the gait: deflate both ring chambers
+        _ramp(scene, actuation, "ring.proximal", 0.0, 0.1)
+        scene.advance(2.0)
+        passed = motion(scene, start)
+        on_little = "little" in passed.contacts_n and "ring" not in passed.contacts_n
+        out["pass"] = {**passed.as_dict(), "succeeded": on_little and passed.held and passed.tilt_deg < MAX_TILT_DEG}
+        return out
+    finally:
+        scene.close()
