@@ -65,6 +65,7 @@ def thumb_reach(sim: HandSimulation, finger: str, generations: int = 40, seed: i
     kin = PadKinematics(sim)
     names = ["thumb.tip", "thumb.scaffold.1", "thumb.scaffold.2", "thumb.scaffold.3",
              f"{finger}.proximal", f"{finger}.distal", "palm"]
+    names += [b.name for b in sim.spec.abduction if finger in b.fingers]  # the bellows that move it sideways
     index = [sim.actuators.index(n) for n in names]
 
     def measure(x: np.ndarray) -> tuple[float, float]:

@@ -306,3 +306,15 @@ def test_an_open_loop_swing_shifts_the_pinched_cube_a_centimetre_and_the_gait_pa
     # after the ring finger deflates the cube rests on the little finger, off the ring finger, not dropped
     assert "little" in passed["contacts_n"] and "ring" not in passed["contacts_n"], passed
     assert passed["held"] and passed["dz_mm"] > -10.0 and passed["tilt_deg"] < 15.0
+
+
+def test_the_thumb_tip_pad_meets_the_little_fingers_pad_face_to_face_in_free_motion():
+    """Issue 14's Kapandji test, for the finger this model passes it with (docs/hand.md: not the others)."""
+    from hand.reach import OPPOSED, thumb_reach
+
+    sim = HandSimulation(gravity=False)
+    try:
+        reach = thumb_reach(sim, "little")
+    finally:
+        sim.close()
+    assert reach.distance_m < 0.002 and reach.facing < OPPOSED, reach
