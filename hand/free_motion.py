@@ -10,6 +10,7 @@ from __future__ import annotations
 import hashlib
 import itertools
 from collections.abc import Iterator
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -138,43 +139,55 @@ def free_motion_samples_at_once(spec: HandSpec, groups: list[FreeGroup],
     vented = list(itertools.islice(_vented_readings(spec, settle_s), longest))
     sim = HandSimulation(spec, gravity=True)
     try:
-        tops, incidence, readout = sim.branch_tops(), sim.model.layout.incidence, sim.sensor_model.G
-        lanes = []
-        for lane in free_motion_lanes(sim, groups):
-            lane_tops = set().union(*(_branches(sim, tops, g) for g in lane))
-            joints = [j for j, top in enumerate(tops) if top in lane_tops]
-            lanes.append({
-                "joints": joints,
-                "sensors": np.flatnonzero(np.any(readout[:, joints] != 0, axis=1)),
-                "chambers": [c for c in range(len(spec.actuators)) if np.any(incidence[c, joints] != 0)],
-                "walk": [(g, p) for g in lane for p in points[g]],
-            })
+        lanes = [_Lane.of(sim, lane, points) for lane in free_motion_lanes(sim, groups)]
         actuation = np.zeros(len(spec.actuators))
-        for k in range(max(len(lane["walk"]) for lane in lanes)):
-            restart = []
-            for lane in lanes:
-                if k >= len(lane["walk"]):
-                    continue  # this lane is done; it holds its last pose, which no other lane feels
-                group, point = lane["walk"][k]
-                if k > 0 and lane["walk"][k - 1][0] != group:
-                    actuation[lane["chambers"]] = 0.0
-                    restart.append(lane)
+        for k in range(max(len(lane.walk) for lane in lanes)):
+            walking = [lane for lane in lanes if k < len(lane.walk)]  # a finished lane holds its last pose
+            restarting = [lane for lane in walking if lane.starts_a_group(k)]
+            for lane in restarting:
+                actuation[lane.chambers] = 0.0
+            for lane in walking:
+                group, point, _ = lane.walk[k]
                 actuation[[spec.actuators.index(a) for a in group.actuators]] = point
             sim.command(actuation)
-            for lane in restart:
-                sim.restart_branch(lane["joints"], lane["chambers"])
+            for lane in restarting:
+                sim.restart_branch(lane.joints, lane.chambers)
             sim.advance(settle_s)
             reading = sim.read()
-            for lane in lanes:
-                if k < len(lane["walk"]):
-                    group, point = lane["walk"][k]
-                    j = k - next(i for i, (g, _) in enumerate(lane["walk"]) if g == group)  # its own walk's step
-                    own, sample = np.zeros(len(spec.actuators)), vented[j].copy()
-                    own[[spec.actuators.index(a) for a in group.actuators]] = point
-                    sample[lane["sensors"]] = reading[lane["sensors"]]
-                    yield group, own, sample
+            for lane in walking:
+                group, point, step = lane.walk[k]
+                own, sample = np.zeros(len(spec.actuators)), vented[step].copy()
+                own[[spec.actuators.index(a) for a in group.actuators]] = point
+                sample[lane.sensors] = reading[lane.sensors]
+                yield group, own, sample
     finally:
         sim.close()
+
+
+@dataclass(frozen=True)
+class _Lane:
+    """One lane of `free_motion_lanes`: its branch's joints, the sensors and chambers on them, and the
+    walk of (group, point, the point's step in its group's own walk)."""
+
+    joints: list[int]
+    sensors: np.ndarray
+    chambers: list[int]
+    walk: list[tuple[FreeGroup, tuple[float, ...], int]]
+
+    @classmethod
+    def of(cls, sim: HandSimulation, groups: list[FreeGroup],
+           points: dict[FreeGroup, list[tuple[float, ...]]]) -> _Lane:
+        tops = sim.branch_tops()
+        mine = set().union(*(_branches(sim, tops, g) for g in groups))
+        joints = [j for j, top in enumerate(tops) if top in mine]
+        incidence, readout = sim.model.layout.incidence, sim.sensor_model.G
+        return cls(joints, np.flatnonzero(np.any(readout[:, joints] != 0, axis=1)),
+                   [c for c in range(len(sim.actuators)) if np.any(incidence[c, joints] != 0)],
+                   [(g, p, step) for g in groups for step, p in enumerate(points[g])])
+
+    def starts_a_group(self, k: int) -> bool:
+        """Whether step k begins the walk of a group after another (its branch must start afresh)."""
+        return k > 0 and self.walk[k][2] == 0
 
 
 def calibrate_hand(spec: HandSpec = DEFAULT_HAND, cache_dir: Path | None = None,
