@@ -378,9 +378,12 @@ def _robust_job(job: tuple[str, int, str | None, str, tuple[str, ...]]) -> list[
 
 
 def _robust_error_row(error: JobError, seed: int) -> dict[str, Any]:
-    """The robustness row of a start whose job failed twice on the cluster: ERROR and why, no figures."""
+    """The robustness row of a start whose job failed twice on the cluster: the start it was given
+    (a seed's start is known without running it), ERROR and why, no figures."""
     nan = float("nan")
-    return {"seed": seed, "offset_x_mm": nan, "offset_y_mm": nan, "yaw_deg": nan, "run_status": "ERROR", "skill": "-",
+    x, y, yaw = start_perturbation(seed)
+    return {"seed": seed, "offset_x_mm": x * 1000, "offset_y_mm": y * 1000, "yaw_deg": yaw, "run_status": "ERROR",
+            "skill": "-",
             "status": "ERROR", "jacobians_probed": "", "jacobians_reused": "", "ticks": "", "dx_mm": nan, "dy_mm": nan,
             "dz_mm": nan, "turn_deg": nan, "tilt_deg": nan, "reason": error.reason}
 

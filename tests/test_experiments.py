@@ -111,3 +111,32 @@ def test_a_variation_succeeds_only_when_the_cube_moved_as_demonstrated():
     assert judged_by_the_object("SUCCESS", "", {"translation_m": [0.0, -0.006, 0.0], "tilt_deg": 0.0},
                                 backwards)[0] == "SUCCESS"
     assert judged_by_the_object("SUCCESS", "ok", None, demo) == ("SUCCESS", "ok")  # no object: nothing to judge
+
+
+def test_a_job_that_failed_on_every_attempt_is_an_error_row_and_the_others_are_kept(tmp_path, monkeypatch):
+    """What a cluster's JobError becomes in the outputs (map_on_ray's retries are tested in test_cluster)."""
+    import funnels.experiments as experiments
+    from funnels.cluster import JobError
+
+    real = experiments.map_jobs
+
+    def second_fails(worker, jobs, *args, **kwargs):
+        results = real(worker, jobs, *args, **kwargs)
+        return [JobError("job failed twice: worker lost") if k == 1 else r for k, r in enumerate(results)]
+
+    monkeypatch.setattr(experiments, "map_jobs", second_fails)
+    rows = run_experiment("disabled", DATA / "linear_reach.yaml", tmp_path / "d", workers=1)
+    assert [r["status"] for r in rows][1] == "ERROR" and rows[1]["variation"] == "q"
+    assert rows[0]["status"] != "ERROR" and rows[2]["status"] != "ERROR"
+    written = (tmp_path / "d" / "disabled.csv").read_text().splitlines()
+    assert written[2].startswith("q,ERROR,ERROR,0,0,0,nan") and written[2].endswith("job failed twice: worker lost")
+    assert "| q | ERROR |" in (tmp_path / "d" / "disabled.md").read_text()
+    assert (tmp_path / "d" / "disabled.png").stat().st_size > 10_000  # the plot is made without the lost line
+
+    monkeypatch.setattr(experiments, "map_jobs", lambda worker, jobs, *a, **k: [JobError("node died")] * len(jobs))
+    rows = run_robustness(DATA / "linear_reach.yaml", tmp_path / "r", seeds=2, workers=1, first_seed=7)
+    assert [(r["seed"], r["run_status"], r["reason"]) for r in rows] == [(7, "ERROR", "node died"),
+                                                                         (8, "ERROR", "node died")]
+    assert rows[0]["offset_x_mm"] == start_perturbation(7)[0] * 1000  # the start it was given, though it never ran
+    table = (tmp_path / "r" / "robustness.md").read_text()
+    assert "0/2 runs succeeded" in table
