@@ -85,7 +85,8 @@ def _branches(sim: HandSimulation, tops: list[int], group: FreeGroup) -> set[int
     return {tops[j] for j in joints}
 
 
-def free_motion_lanes(sim: HandSimulation, groups: list[FreeGroup]) -> list[list[FreeGroup]]:
+def free_motion_lanes(sim: HandSimulation, groups: list[FreeGroup],
+                      tops: list[int] | None = None) -> list[list[FreeGroup]]:
     """Groups that may be sampled at once: one lane per set of branches, its groups one after another.
 
     A group's branches are the tops (`HandSimulation.branch_tops`) of the joints its chambers drive
@@ -93,7 +94,7 @@ def free_motion_lanes(sim: HandSimulation, groups: list[FreeGroup]) -> list[list
     go in one lane, walked one after another; lanes share nothing. Each finger is a lane of its own
     (the little finger's branch starts at the palm bellows, which carries it).
     """
-    tops = sim.branch_tops()
+    tops = sim.branch_tops() if tops is None else tops
     lanes: list[tuple[set[int], list[FreeGroup]]] = []
     for group in groups:
         mine = _branches(sim, tops, group)
@@ -139,7 +140,8 @@ def free_motion_samples_at_once(spec: HandSpec, groups: list[FreeGroup],
     vented = list(itertools.islice(_vented_readings(spec, settle_s), longest))
     sim = HandSimulation(spec, gravity=True)
     try:
-        lanes = [_Lane.of(sim, lane, points) for lane in free_motion_lanes(sim, groups)]
+        tops = sim.branch_tops()
+        lanes = [_Lane.of(sim, tops, lane, points) for lane in free_motion_lanes(sim, groups, tops)]
         actuation = np.zeros(len(spec.actuators))
         for k in range(max(len(lane.walk) for lane in lanes)):
             walking = [lane for lane in lanes if k < len(lane.walk)]  # a finished lane holds its last pose
@@ -175,9 +177,8 @@ class _Lane:
     walk: list[tuple[FreeGroup, tuple[float, ...], int]]
 
     @classmethod
-    def of(cls, sim: HandSimulation, groups: list[FreeGroup],
+    def of(cls, sim: HandSimulation, tops: list[int], groups: list[FreeGroup],
            points: dict[FreeGroup, list[tuple[float, ...]]]) -> _Lane:
-        tops = sim.branch_tops()
         mine = set().union(*(_branches(sim, tops, g) for g in groups))
         joints = [j for j, top in enumerate(tops) if top in mine]
         incidence, readout = sim.model.layout.incidence, sim.sensor_model.G

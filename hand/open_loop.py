@@ -18,7 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hand.scenes import CUBE, CubeScene, CubeSceneConfig, initial_actuation_vector
+from funnels.tree.rig import turn_figures_deg
+from hand.scenes import CUBE, CubeScene, CubeSceneConfig
 from hand.simulation import Pose
 
 PERIOD_S = 0.2
@@ -54,12 +55,10 @@ class CubeMotion:
 
 
 def motion(scene: CubeScene, start: Pose) -> CubeMotion:
+    """As the run report's `object_delta` measures it."""
     end = scene.cube_pose()
-    turn = end.rotation * start.rotation.inv()
-    x_axis, z_axis = turn.apply([1.0, 0.0, 0.0]), turn.apply([0.0, 0.0, 1.0])
     dx, dy, dz = (float(v) for v in end.position_m - start.position_m)
-    return CubeMotion(dx, dy, dz, float(np.degrees(np.arctan2(x_axis[1], x_axis[0]))),
-                      float(np.degrees(np.arccos(np.clip(z_axis[2], -1.0, 1.0)))), scene.contacts(CUBE))
+    return CubeMotion(dx, dy, dz, *turn_figures_deg(start.rotation, end.rotation), scene.contacts(CUBE))
 
 
 def _ramp(scene: CubeScene, actuation: np.ndarray, name: str, target: float, step: float) -> None:
@@ -79,7 +78,7 @@ def find_shift(width_m: float, inclination_deg: float = 0.0, max_swing: float = 
     """The smallest swing (a multiple of the step) that shifts the cube 1 cm, or None."""
     scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, palm_inclination_deg=inclination_deg))
     try:
-        start, actuation = scene.cube_pose(), initial_actuation_vector(scene.spec, scene.config.actuation)
+        start, actuation = scene.cube_pose(), scene.actuation()  # the grasp's
         i = scene.actuators.index(SWING)
         while actuation[i] + SWING_STEP <= max_swing + 1e-9:
             _ramp(scene, actuation, SWING, actuation[i] + SWING_STEP, SWING_STEP)
@@ -98,7 +97,7 @@ def replay_shift_and_pass(width_m: float, swing: float, inclination_deg: float =
     """The found swing from a new grasp, held; then the pass to the little finger. Judged by the cube."""
     scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, palm_inclination_deg=inclination_deg))
     try:
-        start, actuation = scene.cube_pose(), initial_actuation_vector(scene.spec, scene.config.actuation)
+        start, actuation = scene.cube_pose(), scene.actuation()  # the grasp's
         _ramp(scene, actuation, SWING, swing, SWING_STEP)
         scene.advance(hold_s)
         shift = motion(scene, start)

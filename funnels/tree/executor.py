@@ -34,7 +34,7 @@ from funnels.plant import PlantFault
 from funnels.tree.build import TreeBuilder, funnel_skill, ordered_nodes
 from funnels.tree.leaves import Execution, FunnelLeaf
 from funnels.tree.loader import Sequence
-from funnels.tree.rig import Rig, build_rig
+from funnels.tree.rig import Rig, build_rig, turn_figures_deg
 from funnels.tree.schema import FunnelSpec
 from funnels.tree.status import NodeState, coloured, render_tree
 
@@ -336,14 +336,10 @@ def _delta(run: Execution) -> dict[str, Any] | None:
         return None
     (p0, r0), (p1, r1) = run.start_pose, run.end_pose
     turn = r1 * r0.inv()  # type: ignore[attr-defined]
-    x_axis = turn.apply([1.0, 0.0, 0.0])
-    z_axis = turn.apply([0.0, 0.0, 1.0])
+    yaw, tilt = turn_figures_deg(r0, r1)  # type: ignore[arg-type]
     return {"translation_m": [round(float(v), 5) for v in p1 - p0],
             "rotation_deg": [round(float(v), 3) for v in turn.as_rotvec(degrees=True)],
-            # about the palm normal (counter-clockwise positive), and how far the object's own
-            # normal tipped away from the palm normal: the figures a spin is judged by
-            "yaw_deg": round(float(np.degrees(np.arctan2(x_axis[1], x_axis[0]))), 2),
-            "tilt_deg": round(float(np.degrees(np.arccos(np.clip(z_axis[2], -1.0, 1.0)))), 2)}
+            "yaw_deg": round(yaw, 2), "tilt_deg": round(tilt, 2)}
 
 
 def _report(sequence: Sequence, options: RunOptions, status: str, reason: str, ticks: int, sim_time_s: float,
