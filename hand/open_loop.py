@@ -114,3 +114,52 @@ def replay_shift_and_pass(width_m: float, swing: float, inclination_deg: float =
         return out
     finally:
         scene.close()
+
+
+# --- item 5 (a): can any couple of this hand turn the pinched cube 90° about the palm normal? ---
+
+SPIN_DEG, SPIN_TOLERANCE_DEG = 90.0, 10.0  # issue 14: 90° ± 10° counter-clockwise
+SPIN_MAX_TILT_DEG, SPIN_MAX_DRIFT_M = 10.0, 0.01
+
+# Each plan is a list of settings, applied one after another and each settled for `dwell_s`. They are
+# the couples the sources suggest (notes/in-hand-rotation.md): the thumb's push alone turns the cube
+# about the far pads; a stop on the cube's +x face (the little finger) or pads that give (the ring
+# finger released) should turn that push into a turn about the centre; the abduction bellows move
+# the finger side the other way.
+SWING_RAMP = [{SWING: round(0.1 * k, 2)} for k in range(1, 9)]
+COUPLES: dict[str, list[dict[str, float]]] = {
+    "swing": SWING_RAMP,
+    "swing and roll together": [{SWING: round(0.1 * k, 2), "thumb.scaffold.3": round(0.1 * k, 2)}
+                                for k in range(1, 9)],
+    "little finger as a +x stop, then swing": [{"little.proximal": 0.9, "little.distal": 0.15}, *SWING_RAMP],
+    "ring released, little finger as a stop, then swing": [
+        {"little.proximal": 0.9, "little.distal": 0.15}, {"ring.proximal": 0.6}, *SWING_RAMP],
+    "ring pad towards -x (abduction.3), then swing": [{"abduction.3": 0.5}, {"abduction.3": 1.0}, *SWING_RAMP],
+    "abduction bellows alone": [{"abduction.1": 1.0}, {"abduction.1": 0.0, "abduction.2": 1.0},
+                                {"abduction.2": 0.0, "abduction.3": 1.0}],
+}
+
+
+def spun(m: CubeMotion) -> bool:
+    """Item 5 (a), judged by the cube: turned 90° ± 10° counter-clockwise, untilted, in place, held."""
+    drift = float(np.hypot(m.dx_m, m.dy_m))
+    return (abs(m.yaw_deg - SPIN_DEG) <= SPIN_TOLERANCE_DEG and m.tilt_deg < SPIN_MAX_TILT_DEG
+            and drift < SPIN_MAX_DRIFT_M and m.held)
+
+
+def try_couple(settings: list[dict[str, float]], width_m: float = 0.045, dwell_s: float = 1.0,
+               inclination_deg: float = 0.0) -> list[tuple[dict[str, float], CubeMotion]]:
+    """Apply each setting in turn from the pinch (quasi-statically: settled `dwell_s`); the cube after each."""
+    scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, palm_inclination_deg=inclination_deg))
+    try:
+        start, actuation = scene.cube_pose(), scene.actuation()
+        path = []
+        for setting in settings:
+            for name, value in setting.items():
+                actuation[scene.actuators.index(name)] = value
+            scene.command(actuation)
+            scene.advance(dwell_s)
+            path.append((setting, motion(scene, start)))
+        return path
+    finally:
+        scene.close()

@@ -308,6 +308,25 @@ def test_an_open_loop_swing_shifts_the_pinched_cube_a_centimetre_and_the_gait_pa
     assert passed["held"] and passed["dz_mm"] > -10.0 and passed["tilt_deg"] < 15.0
 
 
+def test_the_thumbs_push_turns_the_pinched_cube_about_the_far_pads_not_about_its_centre():
+    """Why item 5 (a) is not met (docs/experiments.md, `scripts/spin_couples.py`): the swing turns the
+    pinched cube counter-clockwise, but about the ring pad, so its centre travels with the turn; and
+    the spin's criteria judge a turn that leaves the cube where it was."""
+    from hand.open_loop import CubeMotion, spun, try_couple
+
+    path = try_couple([{"thumb.scaffold.2": 0.2}, {"thumb.scaffold.2": 0.4}], dwell_s=1.0)
+    (_, small), (_, large) = path
+    assert small.held and large.held
+    assert 0.0 < small.yaw_deg < large.yaw_deg  # counter-clockwise, more with more swing
+    assert large.dx_m > 0.008 and large.dx_m > small.dx_m  # carried towards the little finger as it turns
+    assert not spun(large)
+    turned = CubeMotion(0.002, -0.003, 0.0, 88.0, 4.0, {"thumb": 1.0, "middle": 0.5})
+    assert spun(turned)
+    assert not spun(CubeMotion(0.012, 0.0, 0.0, 88.0, 4.0, {"thumb": 1.0, "middle": 0.5}))  # drifted a centimetre
+    assert not spun(CubeMotion(0.0, 0.0, 0.0, 88.0, 12.0, {"thumb": 1.0, "middle": 0.5}))  # tilted
+    assert not spun(CubeMotion(0.0, 0.0, 0.0, 88.0, 4.0, {"middle": 0.5}))  # let go by the thumb
+
+
 def test_the_thumb_tip_pad_meets_the_little_fingers_pad_face_to_face_in_free_motion():
     """Issue 14's Kapandji test, for the finger this model passes it with (docs/hand.md: not the others)."""
     from hand.reach import OPPOSED, thumb_reach

@@ -1,0 +1,42 @@
+"""Issue 14, item 5 (a): does any couple of this hand turn the pinched cube 90° about the palm normal?
+
+Each plan of `hand.open_loop.COUPLES` is applied from the pinch grasp one setting at a time, each
+settled for a second (quasi-static), and the cube is measured after every setting: its turn about
+the palm normal, its tilt, how far its centre moved and what holds it. A table per plan, then one
+JSON line per plan with its largest turn and whether any point met item 5 (a). Deterministic.
+
+    python scripts/spin_couples.py [--width 0.045] [--dwell 1.0]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from hand.open_loop import COUPLES, spun, try_couple
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--width", type=float, default=0.045, help="cube width, m")
+    parser.add_argument("--dwell", type=float, default=1.0, help="settling after each setting, s")
+    args = parser.parse_args()
+    summary = []
+    for plan, settings in COUPLES.items():
+        path = try_couple(settings, args.width, args.dwell)
+        print(f"\n{plan}")
+        print(f"  {'setting':44s} {'turn°':>6s} {'tilt°':>6s} {'dx mm':>6s} {'dy mm':>6s} {'dz mm':>6s}  contacts N")
+        for setting, m in path:
+            label = ", ".join(f"{k}={v:.2f}" for k, v in setting.items())
+            contacts = " ".join(f"{g}:{f:.2f}" for g, f in sorted(m.contacts_n.items()))
+            print(f"  {label:44s} {m.yaw_deg:+6.1f} {m.tilt_deg:6.1f} {m.dx_m * 1000:+6.1f} "
+                  f"{m.dy_m * 1000:+6.1f} {m.dz_m * 1000:+6.1f}  {contacts}")
+        best = max(path, key=lambda p: p[1].yaw_deg)[1]
+        summary.append({"plan": plan, "largest_turn": best.as_dict(), "spun": any(spun(m) for _, m in path)})
+    print()
+    for row in summary:
+        print(json.dumps(row))
+
+
+if __name__ == "__main__":
+    main()
