@@ -127,16 +127,33 @@ SPIN_MAX_TILT_DEG, SPIN_MAX_DRIFT_M = 10.0, 0.01
 # finger released) should turn that push into a turn about the centre; the abduction bellows move
 # the finger side the other way.
 SWING_RAMP = [{SWING: round(0.1 * k, 2)} for k in range(1, 9)]
-COUPLES: dict[str, list[dict[str, float]]] = {
-    "swing": SWING_RAMP,
-    "swing and roll together": [{SWING: round(0.1 * k, 2), "thumb.scaffold.3": round(0.1 * k, 2)}
-                                for k in range(1, 9)],
-    "little finger as a +x stop, then swing": [{"little.proximal": 0.9, "little.distal": 0.15}, *SWING_RAMP],
-    "ring released, little finger as a stop, then swing": [
-        {"little.proximal": 0.9, "little.distal": 0.15}, {"ring.proximal": 0.6}, *SWING_RAMP],
-    "ring pad towards -x (abduction.3), then swing": [{"abduction.3": 0.5}, {"abduction.3": 1.0}, *SWING_RAMP],
-    "abduction bellows alone": [{"abduction.1": 1.0}, {"abduction.1": 0.0, "abduction.2": 1.0},
-                                {"abduction.2": 0.0, "abduction.3": 1.0}],
+LITTLE_CURLED = {"little.proximal": 0.9, "little.distal": 0.15}  # as the ring finger is curled in the pinch
+
+
+@dataclass(frozen=True)
+class Couple:
+    """Settings applied one after another from a pinch; the pinch may differ from the scene's own."""
+
+    settings: list[dict[str, float]]
+    grasp_extra: dict[str, float] | None = None  # inflated as well while the pinch forms
+    cube_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+COUPLES: dict[str, Couple] = {
+    "swing": Couple(SWING_RAMP),
+    "swing and roll together": Couple([{SWING: round(0.1 * k, 2), "thumb.scaffold.3": round(0.1 * k, 2)}
+                                       for k in range(1, 9)]),
+    "little finger as a +x stop, then swing": Couple([LITTLE_CURLED, *SWING_RAMP]),
+    "ring released, little finger as a stop, then swing": Couple([LITTLE_CURLED, {"ring.proximal": 0.6},
+                                                                   *SWING_RAMP]),
+    "little finger in the pinch, cube 10 mm towards it, then swing": Couple(SWING_RAMP, LITTLE_CURLED,
+                                                                            (0.010, 0.0, 0.0)),
+    "the same, the swing up to 0.5 and back to 0": Couple(
+        [{SWING: v} for v in (0.1, 0.2, 0.3, 0.4, 0.5, 0.4, 0.3, 0.2, 0.1, 0.0)], LITTLE_CURLED, (0.010, 0.0, 0.0)),
+    "ring pad towards -x (abduction.3), then swing": Couple([{"abduction.3": 0.5}, {"abduction.3": 1.0},
+                                                             *SWING_RAMP]),
+    "abduction bellows alone": Couple([{"abduction.1": 1.0}, {"abduction.1": 0.0, "abduction.2": 1.0},
+                                       {"abduction.2": 0.0, "abduction.3": 1.0}]),
 }
 
 
@@ -147,14 +164,16 @@ def spun(m: CubeMotion) -> bool:
             and drift < SPIN_MAX_DRIFT_M and m.held)
 
 
-def try_couple(settings: list[dict[str, float]], width_m: float = 0.045, dwell_s: float = 1.0,
+def try_couple(couple: Couple, width_m: float = 0.045, dwell_s: float = 1.0,
                inclination_deg: float = 0.0) -> list[tuple[dict[str, float], CubeMotion]]:
     """Apply each setting in turn from the pinch (quasi-statically: settled `dwell_s`); the cube after each."""
-    scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, palm_inclination_deg=inclination_deg))
+    grasp = None if couple.grasp_extra is None else {**CubeSceneConfig(grasp="pinch").actuation, **couple.grasp_extra}
+    scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, palm_inclination_deg=inclination_deg,
+                                      initial_actuation=grasp, cube_offset_m=couple.cube_offset_m))
     try:
         start, actuation = scene.cube_pose(), scene.actuation()
         path = []
-        for setting in settings:
+        for setting in couple.settings:
             for name, value in setting.items():
                 actuation[scene.actuators.index(name)] = value
             scene.command(actuation)

@@ -22,8 +22,8 @@ def main() -> None:
     parser.add_argument("--dwell", type=float, default=1.0, help="settling after each setting, s")
     args = parser.parse_args()
     summary = []
-    for plan, settings in COUPLES.items():
-        path = try_couple(settings, args.width, args.dwell)
+    for plan, couple in COUPLES.items():
+        path = try_couple(couple, args.width, args.dwell)
         print(f"\n{plan}")
         print(f"  {'setting':44s} {'turn°':>6s} {'tilt°':>6s} {'dx mm':>6s} {'dy mm':>6s} {'dz mm':>6s}  contacts N")
         for setting, m in path:

@@ -312,9 +312,9 @@ def test_the_thumbs_push_turns_the_pinched_cube_about_the_far_pads_not_about_its
     """Why item 5 (a) is not met (docs/experiments.md, `scripts/spin_couples.py`): the swing turns the
     pinched cube counter-clockwise, but about the ring pad, so its centre travels with the turn; and
     the spin's criteria judge a turn that leaves the cube where it was."""
-    from hand.open_loop import CubeMotion, spun, try_couple
+    from hand.open_loop import Couple, CubeMotion, spun, try_couple
 
-    path = try_couple([{"thumb.scaffold.2": 0.2}, {"thumb.scaffold.2": 0.4}], dwell_s=1.0)
+    path = try_couple(Couple([{"thumb.scaffold.2": 0.2}, {"thumb.scaffold.2": 0.4}]), dwell_s=1.0)
     (_, small), (_, large) = path
     assert small.held and large.held
     assert 0.0 < small.yaw_deg < large.yaw_deg  # counter-clockwise, more with more swing
