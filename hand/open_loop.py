@@ -182,3 +182,22 @@ def try_couple(couple: Couple, width_m: float = 0.045, dwell_s: float = 1.0,
         return path
     finally:
         scene.close()
+
+
+def ramped_turn(width_m: float, offset_m: float, step: float, grasp_extra: dict[str, float],
+                swing: float = 0.7, hold_s: float = 1.0) -> CubeMotion:
+    """The swing ramped by `step` a control period to `swing` from a pinch with `grasp_extra`, then held.
+
+    The same end actuation reached at different rates: if the cube's turn is a function of the
+    actuation (what a funnel needs), the rate does not matter.
+    """
+    grasp = {**CubeSceneConfig(grasp="pinch").actuation, **grasp_extra}
+    scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, initial_actuation=grasp,
+                                      cube_offset_m=(offset_m, 0.0, 0.0)))
+    try:
+        start, actuation = scene.cube_pose(), scene.actuation()
+        _ramp(scene, actuation, SWING, swing, step)
+        scene.advance(hold_s)
+        return motion(scene, start)
+    finally:
+        scene.close()

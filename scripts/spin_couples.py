@@ -3,7 +3,10 @@
 Each plan of `hand.open_loop.COUPLES` is applied from the pinch grasp one setting at a time, each
 settled for a second (quasi-static), and the cube is measured after every setting: its turn about
 the palm normal, its tilt, how far its centre moved and what holds it. A table per plan, then one
-JSON line per plan with its largest turn and whether any point met item 5 (a). Deterministic.
+JSON line per plan with its largest turn and whether any point met item 5 (a). Then the rate test:
+the little finger curled hard (1.0, 0.3) in the pinch, the cube 12, 14 or 16 mm towards it, and the
+swing ramped to 0.7 by 0.02, 0.05 or 0.1 a control period and held 1 s. A turn that a funnel could
+learn would not depend on the rate. Deterministic.
 
     python scripts/spin_couples.py [--width 0.045] [--dwell 1.0]
 """
@@ -13,7 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from hand.open_loop import COUPLES, spun, try_couple
+from hand.open_loop import COUPLES, ramped_turn, spun, try_couple
 
 
 def main() -> None:
@@ -33,9 +36,21 @@ def main() -> None:
                   f"{m.dy_m * 1000:+6.1f} {m.dz_m * 1000:+6.1f}  {contacts}")
         best = max(path, key=lambda p: p[1].yaw_deg)[1]
         summary.append({"plan": plan, "largest_turn": best.as_dict(), "spun": any(spun(m) for _, m in path)})
+    print("\nthe same end actuation at three rates: turn°/tilt°/dx mm after 1 s held ('!': let go)")
+    rates = (0.02, 0.05, 0.1)
+    print(f"  {'cube offset':12s}" + "".join(f"{f'{r:.2f} a period':>20s}" for r in rates))
+    turns = []
+    for offset in (0.012, 0.014, 0.016):
+        cells = []
+        for rate in rates:
+            m = ramped_turn(args.width, offset, rate, {"little.proximal": 1.0, "little.distal": 0.3})
+            turns.append(m.yaw_deg)
+            cells.append(f"{m.yaw_deg:+.0f}/{m.tilt_deg:.0f}/{m.dx_m * 1000:+.0f}{'' if m.held else '!'}")
+        print(f"  {f'{offset * 1000:.0f} mm':12s}" + "".join(f"{c:>20s}" for c in cells))
     print()
     for row in summary:
         print(json.dumps(row))
+    print(json.dumps({"rate_test_turn_deg": [round(t, 1) for t in turns]}))
 
 
 if __name__ == "__main__":
