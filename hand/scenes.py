@@ -38,6 +38,22 @@ PINCH_GRASP: dict[str, float] = {  # "pinch": the cube held off the palm between
 }
 GRASPS = {"palm": INITIAL_GRASP, "pinch": PINCH_GRASP}
 PINCH_PAD_Y_M, PINCH_Z_M = 0.063, 0.05  # where the curled fingers' distal pads face the thumb
+# In the formed pinch the middle and ring pads touch the cube at x = -13.3 and +11.5 mm (palm frame,
+# measured at 2.8 cm), and the cube's centre is at x = -2 mm. A cube narrower than this spans both pads
+# with less than 2 mm to spare, and hinges about their edges instead of sliding with them (hand v2.1 at
+# 2.8 cm: the ring pad 0.4 mm from the edge, the shift pushed the cube 7.8 mm the wrong way).
+NARROW_PINCH_M = 2 * (0.0135 + 0.002)
+# So the operator pinches a narrower cube between the thumb and the ring pad alone: the middle finger
+# stands back (proximal 0.6 clears a 2.8-3.1 cm cube), and the ring finger, whose strains are the
+# shift's target, holds the cube as it does in the wide pinch.
+NARROW_PINCH: dict[str, float] = {**PINCH_GRASP, "middle.proximal": 0.60}
+
+
+def grasp_actuation(grasp: str, width_m: float) -> dict[str, float]:
+    """The initial actuation an operator forms `grasp` with, for a cube of `width_m`."""
+    if grasp == "pinch" and width_m < NARROW_PINCH_M:
+        return dict(NARROW_PINCH)
+    return dict(GRASPS[grasp])
 
 
 @dataclass(frozen=True)
@@ -61,7 +77,10 @@ class CubeSceneConfig:
 
     @property
     def actuation(self) -> dict[str, float]:
-        return dict(GRASPS[self.grasp] if self.initial_actuation is None else self.initial_actuation)
+        """What the hand inflates to while the operator holds the cube: the grasp's, for this width."""
+        if self.initial_actuation is not None:
+            return dict(self.initial_actuation)
+        return grasp_actuation(self.grasp, self.cube_width_m)
 
 
 def initial_actuation_vector(spec: HandSpec, values: dict[str, float]) -> np.ndarray:

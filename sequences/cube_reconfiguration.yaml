@@ -44,9 +44,9 @@ skills:
     # towards the little finger; the same funnel as sequences/shift.yaml, run twice (about 5 mm each)
     type: funnel
     demo: {translate_m: 0.01, axis: x, over_s: 2.0}
-    target_dims: [ring.strain.twist, ring.strain.proximal, ring.strain.distal]
+    target_dims: [ring.strain.twist, ring.strain.proximal]
     actuators: [thumb.scaffold.2, thumb.scaffold.3, little.proximal, little.distal]
-    threshold: 0.025
+    threshold: 0.015
     probe_amplitude: 0.02
     max_step: 0.03
     patience: 2

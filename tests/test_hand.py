@@ -6,7 +6,7 @@ import pytest
 
 from funnels.plant import Plant, PlantFault
 from hand.demonstrator import Demonstration, demonstrate
-from hand.scenes import CUBE, CubeScene, CubeSceneConfig, initial_actuation_vector
+from hand.scenes import CUBE, NARROW_PINCH_M, CubeScene, CubeSceneConfig, initial_actuation_vector
 from hand.sensors import nominal_ranges
 from hand.simulation import HandSimulation
 from hand.spec import DEFAULT_HAND
@@ -131,7 +131,11 @@ def _holds(width_m: float, inclination: float, drift_m: float) -> None:
     scene.advance(10.0)
     assert np.linalg.norm(scene.cube_pose().position_m - start) < drift_m
     touching = set(scene.contacts(CUBE))
-    assert {"thumb", "ring", "middle"} <= touching and "palm" not in touching  # held off the palm
+    assert "palm" not in touching  # held off the palm
+    if width_m < NARROW_PINCH_M:  # between the thumb and the ring pad; the middle finger stands back
+        assert {"thumb", "ring"} <= touching and "middle" not in touching, touching
+    else:
+        assert {"thumb", "ring", "middle"} <= touching, touching
     scene.close()
 
 
