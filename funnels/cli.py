@@ -174,6 +174,9 @@ def cmd_scene(args: argparse.Namespace) -> int:
                 return EXIT_BAD_INPUT
             save_png(rig.frame(args.width, args.height), args.png)
             summary["png"] = str(args.png)
+        start = rig.plant.actuation()  # the grasp's, which the scene may choose by width (a narrow pinch)
+        summary["actuation"] = {name: round(float(v), 4) for name, v in zip(rig.plant.actuators, start, strict=True)
+                                if v != 0.0}
         if rig.object_pose is not None:
             position, _ = rig.object_pose()
             summary["object_position_palm_m"] = [round(float(v), 5) for v in position]

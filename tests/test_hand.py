@@ -1,5 +1,8 @@
 """The simulated hand: air-mass equilibria, sensors, contact with the cube, grasp, determinism."""
 
+import json
+from pathlib import Path
+
 import numpy as np
 import pybullet as pb
 import pytest
@@ -341,3 +344,20 @@ def test_the_thumb_tip_pad_meets_the_little_fingers_pad_face_to_face_in_free_mot
     finally:
         sim.close()
     assert reach.distance_m < 0.002 and reach.facing < OPPOSED, reach
+
+
+@pytest.mark.parametrize("width_m, middle", [(0.029, 0.6), (0.045, 0.9)])
+def test_funnels_scene_hold_prints_the_grasp_it_formed_and_whether_it_held(width_m, middle, calibration_cache, capsys):
+    """Issue 14, item 4: `funnels scene FILE --hold-s S` ends with one JSON line (held, drift_m, contacts_n);
+    it names the actuation the grasp was formed with, which for a cube under 3.1 cm is the narrow pinch."""
+    from funnels.cli import main
+
+    shift = str(Path(__file__).resolve().parents[1] / "sequences" / "shift.yaml")
+    code = main(["scene", shift, "--hold-s", "2", "--cache", str(calibration_cache),
+                 "--set", f"scene.cube_width_m={width_m}", "--set", "scene.palm_inclination_deg=160"])
+    assert code == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert summary["held"] and summary["drift_m"] < 0.003, summary
+    assert summary["actuation"]["middle.proximal"] == middle
+    touching = set(summary["contacts_n"])
+    assert {"thumb", "ring"} <= touching and ("middle" in touching) == (width_m >= NARROW_PINCH_M), touching
