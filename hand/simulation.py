@@ -155,7 +155,7 @@ class HandSimulation:
         visual = c.createVisualShape(pb.GEOM_BOX, halfExtents=half, rgbaColor=colour)
         position, orientation = self.palm_to_world(position_palm_m, rotation_palm or Rotation.identity())
         body = c.createMultiBody(mass_kg, shape, visual, position, orientation)
-        c.changeDynamics(body, -1, lateralFriction=m.lateral_friction, spinningFriction=m.spinning_friction,
+        c.changeDynamics(body, -1, lateralFriction=m.object_friction, spinningFriction=m.spinning_friction,
                          rollingFriction=m.rolling_friction, restitution=0.0, frictionAnchor=True,
                          linearDamping=0.04, angularDamping=0.04)
         c.setCollisionFilterGroupMask(body, -1, OBJECT_GROUP, HAND_GROUP | OBJECT_GROUP | WORLD_GROUP)

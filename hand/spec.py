@@ -121,9 +121,17 @@ class AbductionSpec:
 
 @dataclass(frozen=True)
 class Materials:
-    """Contact and friction: silicone on a plastic cube."""
+    """Contact and friction: silicone on a plastic cube.
 
-    lateral_friction: float = 1.0
+    Bullet multiplies the two bodies' coefficients. The fingers and the cube carry SoMoGym's values
+    for its in-hand task (issue 14's anchor: 3 on the fingers, 1.2 on the cube), so silicone grips
+    the cube with 3.6. At 1.0 against 1.0 the thumb's push turned the pinched cube under the ring pad
+    before the pad had carried it 5 mm, at 240-300° of palm inclination and from starts turned
+    counter-clockwise (docs/experiments.md: inclination 9/12 then, 12/12 now).
+    """
+
+    lateral_friction: float = 3.0  # the silicone fingers and thumb
+    object_friction: float = 1.2  # the plastic cube (objects of other tasks set their own)
     palm_friction: float = 0.4  # the palm's fabric-covered surface is smoother than the silicone fingers
     spinning_friction: float = 0.002
     rolling_friction: float = 0.0

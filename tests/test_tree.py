@@ -530,3 +530,19 @@ def test_the_caption_names_the_tick_the_funnel_and_its_error_against_the_thresho
     funnel = {"tick": 12, "time_s": 2.4, "nodes": [], "active": "shift", "error": 0.0352, "threshold": 0.04}
     assert _caption(funnel, ["shift"]) == "tick 12  t 2.4 s   shift   error 0.035 / 0.04"
     assert _caption({"tick": 3, "time_s": 0.6, "nodes": []}, ["gait"]) == "tick 3  t 0.6 s   gait"
+
+
+def test_a_run_prepares_only_the_skills_its_tree_uses():
+    """A skill the file declares but the tree leaves out is neither demonstrated nor built (the cube
+    reconfiguration run without its spin does not record the spin's demonstration); a condition brings
+    in the funnel whose error it reads."""
+    from funnels.tree.build import skills_the_tree_uses
+
+    path = ROOT / "sequences" / "linear_demo.yaml"
+    used = {tree: skills_the_tree_uses(load_sequence(path, [f"tree={tree}"] if tree else []))
+            for tree in ("", "{sequence: [relax]}", "{sequence: [reached, relax]}")}
+    assert used[""] == {"impossible", "reach", "reached", "relax"}
+    assert used["{sequence: [relax]}"] == {"relax"}
+    assert used["{sequence: [reached, relax]}"] == {"reached", "reach", "relax"}
+    report = run_sequence(load_sequence(path, ["tree={sequence: [reach]}"]), RunOptions(echo=lambda line: None))
+    assert report["status"] == "SUCCESS" and [s["name"] for s in report["skills"]] == ["reach"]

@@ -136,6 +136,23 @@ class TreeBuilder:
         return leaf
 
 
+def skills_the_tree_uses(sequence: Sequence) -> set[str]:
+    """The skills a run needs: the tree's leaves, the funnels their conditions read, and the funnels
+    whose demonstrated target they share. A skill the file declares but the tree leaves out (as
+    `--set "tree={sequence: [clamp, shift, gait]}"` does) is neither demonstrated nor built."""
+    used = {node["name"] for node in describe_tree(sequence) if node["name"] in sequence.skills
+            and node["kind"] == sequence.skills[node["name"]].type}
+    for name in list(used):
+        spec = sequence.skills[name]
+        if isinstance(spec, ConditionSpec) and spec.error_below is not None:
+            used.add(spec.error_below.skill)
+    for name in list(used):
+        spec = sequence.skills[name]
+        if isinstance(spec, FunnelSpec) and spec.target_from is not None:
+            used.add(spec.target_from)
+    return used
+
+
 def describe_tree(sequence: Sequence) -> list[dict[str, Any]]:
     """The tree's nodes (id, name, kind, depth) in drawing order, without building a plant.
 

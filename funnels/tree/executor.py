@@ -31,7 +31,7 @@ from funnels.files import atomic_write_text
 from funnels.images import annotate, save_gif
 from funnels.memory import FunnelMemory
 from funnels.plant import PlantFault
-from funnels.tree.build import TreeBuilder, funnel_skill, ordered_nodes
+from funnels.tree.build import TreeBuilder, funnel_skill, ordered_nodes, skills_the_tree_uses
 from funnels.tree.leaves import Execution, FunnelLeaf
 from funnels.tree.loader import Sequence
 from funnels.tree.rig import Rig, build_rig, turn_figures_deg
@@ -76,7 +76,7 @@ def prepare_memories(sequence: Sequence, rig: Rig, options: RunOptions, only: se
     recorded: list[str] = []
     plant = rig.plant
     for name, spec in sequence.skills.items():
-        if not isinstance(spec, FunnelSpec) or spec.target_from is not None or (only and name not in only):
+        if not isinstance(spec, FunnelSpec) or spec.target_from is not None or (only is not None and name not in only):
             continue
         path = sequence.memory_path(name)
         memory = None
@@ -191,7 +191,8 @@ def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -
     control = sequence.head.control
     provenance: dict[str, dict[str, Any]] = {}
     try:
-        memories, recorded = prepare_memories(sequence, rig, options, provenance=provenance)
+        memories, recorded = prepare_memories(sequence, rig, options, only=skills_the_tree_uses(sequence),
+                                              provenance=provenance)
     except ModelFileError:
         raise  # bad input (a crafted memory): exit 2, nothing written
     except (Exception, KeyboardInterrupt) as error:
@@ -199,7 +200,7 @@ def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -
             error, "plant fault", "while preparing the memories (demonstrations included); nothing stored"))
     skills = {name: funnel_skill(name, spec, sequence, memories[name].targets.get(spec.target_from or name),
                                  memories[name].demo_starts.get(spec.target_from or name))
-              for name, spec in sequence.skills.items() if isinstance(spec, FunnelSpec)}
+              for name, spec in sequence.skills.items() if isinstance(spec, FunnelSpec) and name in memories}
     builder = TreeBuilder(sequence, rig, memories, skills)
     root = builder.build()
     ordered = ordered_nodes(root, builder.nodes)
