@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from funnels.tree.rig import turn_figures_deg
-from hand.scenes import CUBE, CubeScene, CubeSceneConfig
+from hand.scenes import CUBE, CubeScene, CubeSceneConfig, grasp_actuation
 from hand.simulation import Pose
 
 PERIOD_S = 0.2
@@ -164,12 +164,18 @@ def spun(m: CubeMotion) -> bool:
             and drift < SPIN_MAX_DRIFT_M and m.held)
 
 
+def _pinch_with(width_m: float, inclination_deg: float = 0.0, grasp_extra: dict[str, float] | None = None,
+                cube_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> CubeScene:
+    """The pinch for this width (`hand.scenes.grasp_actuation`), with `grasp_extra` inflated as it forms."""
+    grasp = None if grasp_extra is None else {**grasp_actuation("pinch", width_m), **grasp_extra}
+    return CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, palm_inclination_deg=inclination_deg,
+                                     initial_actuation=grasp, cube_offset_m=cube_offset_m))
+
+
 def try_couple(couple: Couple, width_m: float = 0.045, dwell_s: float = 1.0,
                inclination_deg: float = 0.0) -> list[tuple[dict[str, float], CubeMotion]]:
     """Apply each setting in turn from the pinch (quasi-statically: settled `dwell_s`); the cube after each."""
-    grasp = None if couple.grasp_extra is None else {**CubeSceneConfig(grasp="pinch").actuation, **couple.grasp_extra}
-    scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, palm_inclination_deg=inclination_deg,
-                                      initial_actuation=grasp, cube_offset_m=couple.cube_offset_m))
+    scene = _pinch_with(width_m, inclination_deg, couple.grasp_extra, couple.cube_offset_m)
     try:
         start, actuation = scene.cube_pose(), scene.actuation()
         path = []
@@ -191,9 +197,7 @@ def ramped_turn(width_m: float, offset_m: float, step: float, grasp_extra: dict[
     The same end actuation reached at different rates: if the cube's turn is a function of the
     actuation (what a funnel needs), the rate does not matter.
     """
-    grasp = {**CubeSceneConfig(grasp="pinch").actuation, **grasp_extra}
-    scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, initial_actuation=grasp,
-                                      cube_offset_m=(offset_m, 0.0, 0.0)))
+    scene = _pinch_with(width_m, grasp_extra=grasp_extra, cube_offset_m=(offset_m, 0.0, 0.0))
     try:
         start, actuation = scene.cube_pose(), scene.actuation()
         _ramp(scene, actuation, SWING, swing, step)

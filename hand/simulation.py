@@ -55,6 +55,8 @@ class HandSimulation:
     Objects are added by scenes (`add_box`); they live in the same client.
     """
 
+    finger_friction: float | None = None  # a scene whose objects pair differently sets its own; None: the spec's
+
     def __init__(self, spec: HandSpec = DEFAULT_HAND, palm_inclination_deg: float = 0.0,
                  gravity: bool = True, sensor_noise_std: float = 0.0, seed: int | None = 0,
                  hand_collisions: bool = True):
@@ -121,7 +123,8 @@ class HandSimulation:
         c.changeDynamics(self.hand, -1, linearDamping=integ.link_linear_damping,
                          angularDamping=integ.link_angular_damping)
         for link in range(-1, c.getNumJoints(self.hand)):
-            friction = m.palm_friction if self.link_group[link] in ("palm", "wrist") else m.lateral_friction
+            fingers = m.lateral_friction if self.finger_friction is None else self.finger_friction
+            friction = m.palm_friction if self.link_group[link] in ("palm", "wrist") else fingers
             c.changeDynamics(self.hand, link, lateralFriction=friction,
                              spinningFriction=m.spinning_friction, rollingFriction=m.rolling_friction,
                              restitution=0.0, contactStiffness=m.contact_stiffness_n_per_m,

@@ -29,7 +29,7 @@ PANDA_HOME = (0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785)
 PANDA_FORCES_N = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
 TABLE_TOP_Z = 0.0
 OBJECT_SURFACE_FRICTION = 0.9  # card and foam boxes; against the silicone fingers (1.0 here) that is 0.9
-SILICONE_HERE = 1.0  # the fingers' coefficient in this scene, not the cube scene's 3.0 (_build_surroundings)
+SILICONE_HERE = 1.0  # the fingers' coefficient in this scene, not the cube scene's 3.0 (TableScene)
 CONTROL_PERIOD_S = 0.2  # arm targets are interpolated over one period of the 5 Hz controller
 FLANGE_TO_PALM_M = 0.075  # the palm's outer face sits this far below the Panda hand link
 START_X = -0.25  # the slide runs from here 50 cm along +x, centred on the Panda
@@ -62,6 +62,11 @@ class TableScene(HandSimulation):
     """Panda, table, object and the soft hand; the hand starts just above the object's top."""
 
     fixed_base = False
+    # Bullet multiplies two bodies' coefficients, so one number a body cannot give every pair its own:
+    # the cube scene's silicone (3.0, against a 1.2 plastic cube: 3.6) would grip this table at 2.0.
+    # Here the fingers carry 1.0, so that they grip the card and foam objects with 0.9 and the table,
+    # under them, as a wooden one (0.2-0.3).
+    finger_friction = SILICONE_HERE
 
     def __init__(self, obj: str = "mid", spec: HandSpec = DEFAULT_HAND, seed: int | None = 0,
                  clearance_m: float = 0.004, sensor_noise_std: float = 0.0,
@@ -94,13 +99,6 @@ class TableScene(HandSimulation):
 
     def _build_surroundings(self) -> None:
         c = self.client
-        # Bullet multiplies two bodies' coefficients, so one number a body cannot give every pair its
-        # own: the cube scene's silicone (3.0, against a 1.2 plastic cube: 3.6) would grip this table
-        # at 2.0. Here the fingers carry 1.0, so that they grip the card and foam objects with 0.9 and
-        # the table, under them, as a wooden one (0.2-0.3).
-        for link in range(c.getNumJoints(self.hand)):
-            if self.link_group[link] not in ("palm", "wrist"):
-                c.changeDynamics(self.hand, link, lateralFriction=SILICONE_HERE)
         c.setAdditionalSearchPath(pybullet_data.getDataPath())
         half = [0.6, 0.4, 0.025]
         shape = c.createCollisionShape(pb.GEOM_BOX, halfExtents=half)
