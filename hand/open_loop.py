@@ -19,8 +19,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from funnels.tree.rig import turn_figures_deg
+from hand.bullet import pb
 from hand.scenes import CUBE, CubeScene, CubeSceneConfig, grasp_actuation
 from hand.simulation import Pose
+from hand.spec import DEFAULT_HAND, HandSpec
 
 PERIOD_S = 0.2
 SWING = "thumb.scaffold.2"
@@ -203,5 +205,55 @@ def ramped_turn(width_m: float, offset_m: float, step: float, grasp_extra: dict[
         _ramp(scene, actuation, SWING, swing, step)
         scene.advance(hold_s)
         return motion(scene, start)
+    finally:
+        scene.close()
+
+
+# --- what an ideal couple does: is the wall the hand's actuators, or the grasp itself? ---
+
+@dataclass(frozen=True)
+class CoupleOutcome:
+    """The cube under a pure torque about the palm normal through its centre (no actuator moves)."""
+
+    peak_yaw_deg: float  # the furthest it turned while the couple rose
+    held: CubeMotion  # with the full couple still applied
+    released: CubeMotion  # a second after the couple fell back to zero
+
+    def as_dict(self) -> dict[str, object]:
+        return {"peak_yaw_deg": round(self.peak_yaw_deg, 1), "held": self.held.as_dict(),
+                "released": self.released.as_dict()}
+
+
+def ideal_couple(torque_nm: float, width_m: float = 0.045, spec: HandSpec = DEFAULT_HAND, grasp: str = "pinch",
+                 rise_s: float = 3.0, hold_s: float = 0.6, release_s: float = 1.0) -> CoupleOutcome:
+    """Apply a pure couple to the grasped cube: ramp it up over `rise_s`, hold, ramp it down, wait 1 s.
+
+    The actuation stays at the grasp's, so this asks what the grasp lets a cube do, whatever
+    actuator might one day make the couple: a couple is what the notes say a turn about the centre
+    needs. A spin needs the cube at 90° and still there when the couple is gone.
+    """
+    scene = CubeScene(CubeSceneConfig(grasp=grasp, cube_width_m=width_m), spec)
+    try:
+        start, actuation = scene.cube_pose(), scene.actuation()
+        _, palm = scene.palm_pose_world()
+        body = scene.objects[CUBE]
+
+        def apply(seconds: float, torque: float) -> None:
+            for _ in range(max(1, round(seconds / scene.dt_s))):
+                scene.client.applyExternalTorque(body, -1, list(palm.apply([0.0, 0.0, torque])), pb.WORLD_FRAME)
+                scene.command(actuation)
+                scene.step()
+
+        peak, n_rise = 0.0, 10
+        for k in range(1, n_rise + 1):
+            apply(rise_s / n_rise, torque_nm * k / n_rise)
+            peak = max(peak, motion(scene, start).yaw_deg)
+        apply(hold_s, torque_nm)
+        held = motion(scene, start)
+        n_release = max(1, round(release_s / scene.dt_s))
+        for k in range(n_release):
+            apply(scene.dt_s, torque_nm * (1.0 - (k + 1) / n_release))
+        apply(1.0, 0.0)  # stepped, not advanced: a dropped cube is an outcome here, not a fault
+        return CoupleOutcome(peak, held, motion(scene, start))
     finally:
         scene.close()

@@ -338,6 +338,21 @@ def test_the_thumbs_push_turns_the_pinched_cube_about_the_far_pads_not_about_its
     assert not spun(CubeMotion(0.0, 0.0, 0.0, 88.0, 4.0, {"middle": 0.5}))  # let go by the thumb
 
 
+def test_even_an_ideal_couple_cannot_leave_the_pinched_cube_turned_past_the_45_degree_barrier():
+    """Why the spin needs a change to the grasp, not another actuator (`scripts/spin_ideal_couple.py`):
+    a pure torque about the palm normal, with no push, first meets the pads' grip, then turns the
+    cube to the diagonal where the pads must open by (√2 − 1)·width; and when it is gone the stuck
+    pads and the fingers they dragged turn the cube back."""
+    from hand.open_loop import ideal_couple
+
+    gripped = ideal_couple(0.05)
+    assert abs(gripped.peak_yaw_deg) < 3.0 and gripped.released.held  # under the grip's limit: hardly turns
+    barrier = ideal_couple(0.1)
+    assert 35.0 < barrier.peak_yaw_deg < 55.0, barrier  # stopped at the diagonal, with the couple on
+    assert barrier.held.held
+    assert abs(barrier.released.yaw_deg) < 15.0 and barrier.released.held, barrier  # and back again
+
+
 def test_the_thumb_tip_pad_meets_the_little_fingers_pad_face_to_face_in_free_motion():
     """Issue 14's Kapandji test, for the finger this model passes it with (docs/hand.md: not the others)."""
     from hand.reach import OPPOSED, thumb_reach

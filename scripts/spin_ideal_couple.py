@@ -1,0 +1,77 @@
+"""Issue 15's spin: is the wall the hand's actuators, or the grasp? An ideal couple answers it.
+
+No actuator moves. A pure torque about the palm normal, through the cube's centre, is ramped up
+over 3 s on the grasped cube, held 0.6 s, ramped down over 1 s, and the cube is measured a second
+later (`hand.open_loop.ideal_couple`). That is the couple the notes say a turn about the centre
+needs, with none of the push that makes the thumb's turns pivots. If even it cannot leave the cube
+turned 90°, no actuator of this grasp can, and the change needed is in the grasp or the hand.
+
+It is run on the hand as it is and on copies that change one thing each (not the hand's settings):
+rounded pads, the fingers' friction, the twist knots, the palm grasp. One JSON line per case.
+
+    python scripts/spin_ideal_couple.py [--width 0.045] [--workers 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
+
+from hand.open_loop import ideal_couple
+from hand.spec import DEFAULT_HAND, HandSpec
+
+
+def variant(pad_m: float = 0.0, finger_friction: float | None = None, twist: float | None = None) -> HandSpec:
+    """The hand with rounded pads of `pad_m` (0: flat), another finger friction, another twist stiffness."""
+    spec = DEFAULT_HAND
+
+    def chain(c):  # type: ignore[no-untyped-def]
+        c = replace(c, pad_radius_m=pad_m) if pad_m else c
+        return replace(c, twist_stiffness_nm_per_rad=twist) if twist is not None else c
+
+    spec = replace(spec, fingers=tuple(chain(f) for f in spec.fingers),
+                   thumb=replace(spec.thumb, tip=chain(spec.thumb.tip)))
+    if finger_friction is not None:
+        spec = replace(spec, materials=replace(spec.materials, lateral_friction=finger_friction))
+    return spec
+
+
+CASES: list[tuple[str, float, dict[str, object]]] = [  # (label, couple N·m, variant and grasp)
+    ("the hand, pinch", 0.05, {}),
+    ("the hand, pinch", 0.1, {}),
+    ("the hand, pinch", 0.2, {}),
+    ("rounded pads 7 mm", 0.1, {"pad_m": 0.007}),
+    ("rounded pads 7 mm", 0.2, {"pad_m": 0.007}),
+    ("rounded pads 7 mm, finger friction 1.0", 0.1, {"pad_m": 0.007, "finger_friction": 1.0}),
+    ("rounded pads 4 mm, finger friction 1.0", 0.1, {"pad_m": 0.004, "finger_friction": 1.0}),
+    ("twist knots 0.24 (x4)", 0.1, {"twist": 0.24}),
+    ("twist knots 0.015 (/4)", 0.1, {"twist": 0.015}),
+    ("the hand, palm grasp", 0.1, {"grasp": "palm"}),
+    ("the hand, palm grasp", 0.15, {"grasp": "palm"}),
+]
+
+
+def run(case: tuple[str, float, dict[str, object]], width_m: float) -> dict[str, object]:
+    label, torque, options = case
+    grasp = str(options.get("grasp", "pinch"))
+    spec = variant(**{k: v for k, v in options.items() if k != "grasp"})  # type: ignore[arg-type]
+    outcome = ideal_couple(torque, width_m, spec, grasp)
+    kept = outcome.released
+    return {"case": label, "couple_nm": torque, **outcome.as_dict(),
+            "spun_and_kept": bool(abs(kept.yaw_deg - 90.0) <= 15.0 and kept.tilt_deg < 15.0 and kept.held)}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--width", type=float, default=0.045, help="cube width, m")
+    parser.add_argument("--workers", type=int, default=2)
+    args = parser.parse_args()
+    with ProcessPoolExecutor(args.workers) as pool:
+        for row in pool.map(run, CASES, [args.width] * len(CASES)):
+            print(json.dumps(row))
+
+
+if __name__ == "__main__":
+    main()
