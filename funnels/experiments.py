@@ -364,17 +364,29 @@ def _robust_job(job: tuple[str, int, str | None, str, tuple[str, ...]]) -> list[
     report = _run_sequence(sequence, RunOptions(seed=seed, cache_dir=Path(cache) if cache else None, fresh=True,
                                                echo=lambda line: None))
     rows = []
-    for skill in report["skills"] or [{"name": "-", "status": report["status"], "reason": report["reason"]}]:
+    skills = report["skills"] or [{"name": "-", "status": report["status"], "reason": report["reason"]}]
+    verdicts = [_judged_skill(sequence, skill) for skill in skills]
+    run_status = "SUCCESS" if report["status"] == "SUCCESS" and all(v == "SUCCESS" for v, _ in verdicts) \
+        else ("FAILURE" if report["status"] == "SUCCESS" else report["status"])
+    for skill, (status, reason) in zip(skills, verdicts, strict=True):
         delta = skill.get("object_delta") or {}
         t = delta.get("translation_m", [float("nan")] * 3)
         rows.append({"seed": seed, "offset_x_mm": x * 1000, "offset_y_mm": y * 1000, "yaw_deg": yaw,
-                     "run_status": report["status"], "skill": skill["name"], "status": skill["status"],
+                     "run_status": run_status, "skill": skill["name"], "status": status,
                      "jacobians_probed": skill.get("jacobians_probed", ""),
                      "jacobians_reused": skill.get("jacobians_reused", ""),
                      "ticks": skill.get("ticks", ""), "dx_mm": t[0] * 1000, "dy_mm": t[1] * 1000, "dz_mm": t[2] * 1000,
                      "turn_deg": delta.get("yaw_deg", float("nan")), "tilt_deg": delta.get("tilt_deg", float("nan")),
-                     "reason": skill.get("reason", "")})
+                     "reason": reason})
     return rows
+
+
+def _judged_skill(sequence: Any, skill: dict[str, Any]) -> tuple[str, str]:
+    """A skill's verdict in a sweep, as the generalisation experiments give it: a funnel whose
+    demonstration translated the cube succeeded only if the cube moved so (`judged_by_the_object`)."""
+    spec = sequence.skills.get(skill["name"])
+    demo = getattr(spec, "demo", None)
+    return judged_by_the_object(skill["status"], skill.get("reason", ""), skill.get("object_delta"), demo)
 
 
 def _robust_error_row(error: JobError, seed: int) -> dict[str, Any]:

@@ -44,9 +44,10 @@ PINCH_PAD_Y_M, PINCH_Z_M = 0.063, 0.05  # where the curled fingers' distal pads 
 # 2.8 cm: the ring pad 0.4 mm from the edge, the shift pushed the cube 7.8 mm the wrong way).
 NARROW_PINCH_M = 2 * (0.0135 + 0.002)
 # So the operator pinches a narrower cube between the thumb and the ring pad alone: the middle finger
-# stands back (proximal 0.6 clears a 2.8-3.1 cm cube), and the ring finger, whose strains are the
-# shift's target, holds the cube as it does in the wide pinch.
-NARROW_PINCH: dict[str, float] = {**PINCH_GRASP, "middle.proximal": 0.60}
+# stands back (proximal 0.5 clears a 2.8-3.1 cm cube at every inclination; 0.6 did on hand v2.1, but
+# on v2.2 the cube's weight at 270° brought it onto the middle pad with 0.05-0.18 N), and the ring
+# finger, whose strains are the shift's target, holds the cube as it does in the wide pinch.
+NARROW_PINCH: dict[str, float] = {**PINCH_GRASP, "middle.proximal": 0.50}
 
 
 def grasp_actuation(grasp: str, width_m: float) -> dict[str, float]:

@@ -111,14 +111,9 @@ class HandSimulation:
         c.setJointMotorControlArray(self.hand, self._joint_ids, pb.VELOCITY_CONTROL,
                                     forces=[0.0] * len(self._joint_ids))
         integ = spec.integration
-        passive = integ.implicit_damping_passive_per_s
-        rates = [passive if j.kind in ("twist", "lateral") else integ.implicit_damping_per_s for j in self.model.joints]
-        if max(rates) > 0:  # a velocity motor solved with the contacts: viscous damping that stays stable
-            n = len(self._joint_ids)
-            c.setJointMotorControlArray(self.hand, self._joint_ids, pb.POSITION_CONTROL, targetPositions=[0.0] * n,
-                                        targetVelocities=[0.0] * n, positionGains=[0.0] * n,
-                                        velocityGains=[min(1.0, r * self.dt_s) for r in rates],
-                                        forces=[integ.implicit_damping_max_nm] * n)
+        rates = np.array([integ.velocity_decay_passive_per_s if j.kind in ("twist", "lateral")
+                          else integ.velocity_decay_per_s for j in self.model.joints])
+        self._velocity_decay = np.exp(-rates * self.dt_s)  # applied to every joint's velocity every step
         m = spec.materials
         c.changeDynamics(self.hand, -1, linearDamping=integ.link_linear_damping,
                          angularDamping=integ.link_angular_damping)
@@ -251,6 +246,10 @@ class HandSimulation:
         if abs(omega[fastest]) > self.spec.integration.max_joint_speed_rad_s:
             raise PlantFault(f"simulation unstable: joint {self.model.joints[fastest].name} at "
                              f"{omega[fastest]:.0f} rad/s at t={self.time_s:.3f} s")
+        # The hand's viscous damping, integrated exactly and apart from the solver (operator splitting):
+        # stable at any rate, and no solver rows. As velocity motors (hand v2.1) it cost 425 of 706 µs a step.
+        omega = omega * self._velocity_decay
+        self.client.resetJointStatesMultiDof(self.hand, self._joint_ids, [[q] for q in theta], [[w] for w in omega])
         torque = (self.model.layout.joint_torques(self.valves.air_mass_kg, theta)
                   - self._stiffness * theta - self._damping * omega)
         self.client.setJointMotorControlArray(self.hand, self._joint_ids, pb.TORQUE_CONTROL, forces=torque)

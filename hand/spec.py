@@ -147,18 +147,19 @@ class Integration:
     of every soft link is raised to `inertia_floor_kgm2` ("armature"; statics stay exact). Hand v1
     used 120 Hz and 4e-4 kg·m²: a finger then made only 20–33 % of a step in one 0.2 s control
     period. Hand v2 runs at 480 Hz with 6.25e-6 kg·m² (h·ω_max ≈ 0.5), where the fingers' own mass
-    sets a 5 Hz mode; silicone is heavily damped, so each joint is also damped implicitly by the
-    solver (a velocity motor with no position gain, `implicit_damping_per_s`), which stays stable
-    where an explicit damper of that strength would not. Measured by benchmarks/step_response.py.
+    sets a 5 Hz mode; silicone is heavily damped, so every joint's velocity also decays at
+    `velocity_decay_per_s`, integrated exactly between solver steps (ω ← ω·e^(−r·h)): it stays stable
+    where an explicit damper of that strength would not. Hand v2.1 did this with a velocity motor on
+    every joint, solved with the contacts; those 60 solver rows cost 425 of a step's 706 µs, and the
+    decay applied apart from the solver settles the clamp better (benchmarks/step_response.py).
     """
 
     physics_hz: float = 360.0
     solver_iterations: int = 5
     inertia_floor_kgm2: float = 1.1e-5  # scales with 1/rate²
     joint_damping_nms_per_rad: float = 0.001  # explicit, on top of the implicit damping
-    implicit_damping_per_s: float = 240.0  # each joint's velocity is cut by this rate × h every step
-    implicit_damping_passive_per_s: float = 60.0  # on the passive twist and lateral axes: less, or contacts creep
-    implicit_damping_max_nm: float = 100.0  # large: the damper never saturates (that would be friction)
+    velocity_decay_per_s: float = 60.0  # on the bend and bellows joints (v2.1: a velocity motor at 240)
+    velocity_decay_passive_per_s: float = 120.0  # on the passive twist and lateral knots: object size 8/8 (60: 5/8)
     link_angular_damping: float = 0.0  # 1/s on absolute angular velocity (v1: 12, unstable at 480 Hz)
     link_linear_damping: float = 0.5
     max_joint_speed_rad_s: float = 150.0  # beyond this the simulation is unstable: PlantFault

@@ -17,7 +17,9 @@ skills:
     threshold: 0.04  # hand v2 settles within a period, and so shows the fingertips' stick-slip on the
                      # object's top: pressed by the arm the error comes within 0.035 of the target, then
                      # wanders 0.035–0.08 (0.02, v1's threshold, is never met on v2)
-    probe_amplitude: -0.02  # explore downwards first: lifting would lose the contact the Jacobian needs
+    probe_amplitude: -0.05  # explore downwards first, far enough to press: lifting would lose the contact the
+                            # Jacobian needs, and at -0.02 the fingertips hardly touch (0.2 N), so the probe
+                            # read stick-slip, not the press (hand v2.2: no progress after 2 Jacobians)
     max_jacobians: 2
     patience: 2  # the arm reaches a new target within one period, the fingers a little later
     memory: memories/table.press.npz
@@ -27,7 +29,7 @@ skills:
     target_dims: [ring.strain.proximal, ring.strain.distal]  # what pressing bends; one actuator reaches two
     actuators: [arm.z]
     threshold: 0.01
-    probe_amplitude: -0.02  # explore downwards first: lifting would lose the contact the Jacobian needs
+    probe_amplitude: -0.05  # as press's
     track: true
     patience: 10            # 2 s without progress would probe anew: the test asserts none is needed mid-slide
   sideways:

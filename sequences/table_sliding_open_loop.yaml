@@ -10,7 +10,7 @@ skills:
     target_dims: [ring.strain.proximal, ring.strain.distal]  # what pressing bends; one actuator reaches two
     actuators: [arm.z]
     threshold: 0.04  # as table_sliding.yaml's press
-    probe_amplitude: -0.02  # explore downwards first: lifting would lose the contact the Jacobian needs
+    probe_amplitude: -0.05  # as table_sliding.yaml's press
     max_jacobians: 2
     patience: 2  # the arm reaches a new target within one period, the fingers a little later
     memory: memories/table_open_loop.press.npz

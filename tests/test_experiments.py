@@ -140,3 +140,19 @@ def test_a_job_that_failed_on_every_attempt_is_an_error_row_and_the_others_are_k
     assert rows[0]["offset_x_mm"] == start_perturbation(7)[0] * 1000  # the start it was given, though it never ran
     table = (tmp_path / "r" / "robustness.md").read_text()
     assert "0/2 runs succeeded" in table
+
+
+def test_a_sweep_judges_a_translating_funnel_by_the_cube_not_by_its_error():
+    """Robustness counts a shift only if the cube moved as demonstrated, as the generalisation
+    experiments do: the controller's SUCCESS with the cube 3 mm along is a failure."""
+    from funnels.experiments import _judged_skill
+    from funnels.tree.loader import load_sequence
+
+    sequence = load_sequence(ROOT / "sequences" / "shift.yaml")
+    skill = {"name": "shift", "status": "SUCCESS", "reason": "error under threshold",
+             "object_delta": {"translation_m": [0.003, 0.0, 0.0], "tilt_deg": 2.0}}
+    assert _judged_skill(sequence, skill)[0] == "FAILURE"
+    skill["object_delta"]["translation_m"] = [0.006, 0.0, 0.0]
+    assert _judged_skill(sequence, skill) == ("SUCCESS", "error under threshold")
+    skill["status"] = "FAILURE"  # a controller failure stays one
+    assert _judged_skill(sequence, skill)[0] == "FAILURE"

@@ -338,19 +338,19 @@ def test_the_thumbs_push_turns_the_pinched_cube_about_the_far_pads_not_about_its
     assert not spun(CubeMotion(0.0, 0.0, 0.0, 88.0, 4.0, {"middle": 0.5}))  # let go by the thumb
 
 
-def test_even_an_ideal_couple_cannot_leave_the_pinched_cube_turned_past_the_45_degree_barrier():
+def test_even_an_ideal_couple_cannot_leave_the_pinched_cube_turned_90_degrees_and_untilted():
     """Why the spin needs a change to the grasp, not another actuator (`scripts/spin_ideal_couple.py`):
-    a pure torque about the palm normal, with no push, first meets the pads' grip, then turns the
-    cube to the diagonal where the pads must open by (√2 − 1)·width; and when it is gone the stuck
-    pads and the fingers they dragged turn the cube back."""
+    a pure torque about the palm normal, with no push, turns the pinched cube past the diagonal, but
+    the thumb meets it near its top edge and the fingers along their height, so the turn tips it; and
+    once the couple is gone it is neither at 90° nor flat. A hand change that lifts this wall fails here."""
     from hand.open_loop import ideal_couple
 
-    gripped = ideal_couple(0.05)
-    assert abs(gripped.peak_yaw_deg) < 3.0 and gripped.released.held  # under the grip's limit: hardly turns
-    barrier = ideal_couple(0.1)
-    assert 35.0 < barrier.peak_yaw_deg < 55.0, barrier  # stopped at the diagonal, with the couple on
-    assert barrier.held.held
-    assert abs(barrier.released.yaw_deg) < 15.0 and barrier.released.held, barrier  # and back again
+    for torque in (0.1, 0.2):
+        outcome = ideal_couple(torque)
+        assert outcome.peak_yaw_deg > 45.0, outcome  # strong enough to pass the diagonal
+        assert outcome.held.tilt_deg > 15.0, outcome  # but the turn tips the cube out of the palm's plane
+        kept = outcome.released
+        assert not (abs(kept.yaw_deg - 90.0) <= 15.0 and kept.tilt_deg < 15.0 and kept.held), outcome
 
 
 def test_the_thumb_tip_pad_meets_the_little_fingers_pad_face_to_face_in_free_motion():
@@ -365,7 +365,7 @@ def test_the_thumb_tip_pad_meets_the_little_fingers_pad_face_to_face_in_free_mot
     assert reach.distance_m < 0.002 and reach.facing < OPPOSED, reach
 
 
-@pytest.mark.parametrize("width_m, middle", [(0.029, 0.6), (0.045, 0.9)])
+@pytest.mark.parametrize("width_m, middle", [(0.029, 0.5), (0.045, 0.9)])
 def test_funnels_scene_hold_prints_the_grasp_it_formed_and_whether_it_held(width_m, middle, calibration_cache, capsys):
     """Issue 14, item 4: `funnels scene FILE --hold-s S` ends with one JSON line (held, drift_m, contacts_n);
     it names the actuation the grasp was formed with, which for a cube under 3.1 cm is the narrow pinch."""
