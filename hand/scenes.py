@@ -130,13 +130,16 @@ class CubeScene(HandSimulation):
         self.form_grasp()
         return self.read()
 
-    def form_grasp(self, close_s: float = 1.5, settle_s: float = 1.0) -> None:
+    def form_grasp(self, close_s: float = 1.5, settle_s: float = 2.0) -> None:
         """Close the hand on the cube with gravity into the palm, then turn the palm as configured.
 
         Palm grasp: like an operator who sets the cube on the palm-up hand; the thumb pushes it
         along the palm until the fingers stop it, whatever its width. Pinch grasp: the operator
         holds the cube between thumb and fingertips while they close on it. Only then does gravity
-        take its true direction for the configured palm inclination.
+        take its true direction for the configured palm inclination, and the cube settles under its
+        weight for `settle_s` before its start pose is taken: on hand v2.2 a narrow cube at 250-285°
+        sags up to 3 mm in the first 1.5 s (the passive knots are damped at 120 s⁻¹), which a 10 s hold
+        would otherwise count as drift.
         """
         self.command(initial_actuation_vector(self.spec, self.config.actuation))
         if self.config.grasp == "pinch":
