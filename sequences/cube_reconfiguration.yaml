@@ -46,7 +46,7 @@ skills:
     demo: {translate_m: 0.01, axis: x, over_s: 2.0}
     target_dims: [ring.strain.twist, ring.strain.proximal]
     actuators: [thumb.scaffold.2, thumb.scaffold.3, little.proximal, little.distal]
-    threshold: 0.015
+    threshold: 0.018  # as sequences/shift.yaml
     probe_amplitude: 0.02
     max_step: 0.03
     patience: 2

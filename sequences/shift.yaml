@@ -27,7 +27,7 @@ skills:
     demo: {translate_m: 0.01, axis: x, over_s: 2.0}
     target_dims: [ring.strain.twist, ring.strain.proximal]
     actuators: [thumb.scaffold.2, thumb.scaffold.3, little.proximal, little.distal]
-    threshold: 0.015
+    threshold: 0.018  # hand v2.2: at 0.015 the 5.5 and 6 cm cubes ended at 0.018-0.021 (object size 6/8) with the cube 7.2-7.9 mm along
     probe_amplitude: 0.02
     max_step: 0.03  # 1.5× the probe: 0.04 overshot at 180–210° and the ring pad slipped; steps as small as the probes crept back at 300°
     patience: 2

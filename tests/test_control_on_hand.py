@@ -119,8 +119,8 @@ def test_change_target_moves_the_cube_where_an_absolute_target_is_already_met(ca
 
     The absolute target (the paper's) is met by the sagging grasp before the cube moves; the
     demonstrated change of Δs, added to the start, makes the funnel move the cube as demonstrated.
-    Shown at the sequence's earlier threshold, 0.025. At its present 0.015 the sag does not meet the
-    absolute target, and the funnel does not meet it either (error 0.026 after 5 Jacobians).
+    Shown at the sequence's earlier threshold, 0.025. At 0.015 (hand v2.1) the sag did not meet the
+    absolute target, and the funnel did not meet it either (error 0.026 after 5 Jacobians).
     """
     memory = tmp_path / "m.npz"
     path = ROOT / "sequences" / "shift.yaml"
