@@ -258,8 +258,9 @@ def cmd_experiment(args: argparse.Namespace) -> int:
             rows = run_robustness(Path(args.file), out, args.seeds, args.workers or os.cpu_count() or 1, args.cache,
                                   progress=lambda done, total: bar.update(task, completed=done, total=total),
                                   overrides=tuple(args.set or ()), first_seed=args.seed, cluster=args.cluster)
-        print(json.dumps({"experiment": "robustness", "seeds": args.seeds,
-                          "runs_succeeded": len({r["seed"] for r in rows if r["run_status"] == "SUCCESS"}),
+        succeeded = len({r["seed"] for r in rows if r["run_status"] == "SUCCESS"})  # judged by the object
+        print(json.dumps({"experiment": "robustness", "succeeded": succeeded, "variations": args.seeds,
+                          "seeds": args.seeds, "runs_succeeded": succeeded,  # the names before issue 15's
                           "csv": str(out / "robustness.csv"), "table": str(out / "robustness.md")}))
         return EXIT_OK
     _load(args)  # bad input, overrides included, exits 2 before anything runs
