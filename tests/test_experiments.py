@@ -158,15 +158,19 @@ def test_a_sweep_judges_a_translating_funnel_by_the_cube_not_by_its_error():
     assert _judged_skill(sequence, skill)[0] == "FAILURE"
 
 
-def test_the_robustness_command_ends_with_succeeded_and_variations(tmp_path, capsys):
-    """Issue 15's contract: the last line is one JSON object with `succeeded` and `variations`."""
+def test_the_robustness_command_ends_with_succeeded_and_variations(calibration_cache, tmp_path, capsys):
+    """Issue 15's contract: the last line is one JSON object with `succeeded` and `variations`,
+    counted by the cube as the CSV judges each skill."""
+    import csv
     import json
 
     from funnels.cli import main
 
-    code = main(["experiment", "robustness", str(DATA / "linear_reach.yaml"), "--seeds", "2", "--workers", "1",
-                 "--out", str(tmp_path / "r")])
+    code = main(["experiment", "robustness", str(ROOT / "sequences" / "shift.yaml"), "--seeds", "1", "--workers", "1",
+                 "--cache", str(calibration_cache), "--out", str(tmp_path / "r")])
     assert code == 0
     last = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert last["variations"] == 2 and 0 <= last["succeeded"] <= 2
+    rows = list(csv.DictReader((tmp_path / "r" / "robustness.csv").open()))
+    assert last["variations"] == 1
+    assert last["succeeded"] == int(all(r["status"] == "SUCCESS" for r in rows))
     assert (tmp_path / "r" / "robustness.csv").exists()
