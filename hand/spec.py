@@ -157,9 +157,9 @@ class Integration:
     physics_hz: float = 360.0
     solver_iterations: int = 5
     inertia_floor_kgm2: float = 1.1e-5  # scales with 1/rate²
-    joint_damping_nms_per_rad: float = 0.001  # explicit, on top of the implicit damping
+    joint_damping_nms_per_rad: float = 0.001  # explicit, on top of the velocity decay
     velocity_decay_per_s: float = 60.0  # on the bend and bellows joints (v2.1: a velocity motor at 240)
-    velocity_decay_passive_per_s: float = 120.0  # on the passive twist and lateral knots: object size 8/8 (60: 5/8)
+    velocity_decay_passive_per_s: float = 120.0  # passive knots (docs/hand.md: 60 reads faster, shifts worse)
     link_angular_damping: float = 0.0  # 1/s on absolute angular velocity (v1: 12, unstable at 480 Hz)
     link_linear_damping: float = 0.5
     max_joint_speed_rad_s: float = 150.0  # beyond this the simulation is unstable: PlantFault
