@@ -225,14 +225,16 @@ class CoupleOutcome:
 
 
 def ideal_couple(torque_nm: float, width_m: float = 0.045, spec: HandSpec = DEFAULT_HAND, grasp: str = "pinch",
-                 rise_s: float = 3.0, hold_s: float = 0.6, release_s: float = 1.0) -> CoupleOutcome:
+                 rise_s: float = 3.0, hold_s: float = 0.6, release_s: float = 1.0,
+                 initial_actuation: dict[str, float] | None = None) -> CoupleOutcome:
     """Apply a pure couple to the grasped cube: ramp it up over `rise_s`, hold, ramp it down, wait 1 s.
 
     The actuation stays at the grasp's, so this asks what the grasp lets a cube do, whatever
     actuator might one day make the couple: a couple is what the notes say a turn about the centre
-    needs. A spin needs the cube at 90° and still there when the couple is gone.
+    needs. A spin needs the cube at 90° and still there when the couple is gone. `initial_actuation`
+    forms another grasp (None: the grasp's own).
     """
-    scene = CubeScene(CubeSceneConfig(grasp=grasp, cube_width_m=width_m), spec)
+    scene = CubeScene(CubeSceneConfig(grasp=grasp, cube_width_m=width_m, initial_actuation=initial_actuation), spec)
     try:
         start, actuation = scene.cube_pose(), scene.actuation()
         _, palm = scene.palm_pose_world()

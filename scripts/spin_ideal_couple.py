@@ -7,7 +7,8 @@ needs, with none of the push that makes the thumb's turns pivots. If even it can
 turned 90°, no actuator of this grasp can, and the change needed is in the grasp or the hand.
 
 It is run on the hand as it is and on copies that change one thing each (not the hand's settings):
-rounded pads, the fingers' friction, the twist knots, the palm grasp. One JSON line per case.
+rounded pads, the fingers' friction, the twist knots, the palm grasp, and the palm grasp enclosed by
+the index and little fingers (the grasp the spin's proposal asks for, roughly). One JSON line per case.
 
     python scripts/spin_ideal_couple.py [--width 0.045] [--workers 2]
 """
@@ -20,6 +21,7 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 
 from hand.open_loop import ideal_couple
+from hand.scenes import INITIAL_GRASP
 from hand.spec import DEFAULT_HAND, HandSpec
 
 
@@ -50,14 +52,20 @@ CASES: list[tuple[str, float, dict[str, object]]] = [  # (label, couple N·m, va
     ("twist knots 0.015 (/4)", 0.1, {"twist": 0.015}),
     ("the hand, palm grasp", 0.1, {"grasp": "palm"}),
     ("the hand, palm grasp", 0.15, {"grasp": "palm"}),
+    ("palm grasp enclosed: index and little curled, thumb tip 0.4", 0.1, {"grasp": "palm", "enclosed": True}),
+    ("palm grasp enclosed: index and little curled, thumb tip 0.4", 0.15, {"grasp": "palm", "enclosed": True}),
 ]
+# The proposal's grasp, roughly: the cube on the palm with a finger on each side and a lighter thumb.
+ENCLOSED = {**INITIAL_GRASP, "index.proximal": 0.7, "index.distal": 0.7, "little.proximal": 0.7,
+            "little.distal": 0.7, "thumb.tip": 0.4}
 
 
 def run(case: tuple[str, float, dict[str, object]], width_m: float) -> dict[str, object]:
     label, torque, options = case
     grasp = str(options.get("grasp", "pinch"))
-    spec = variant(**{k: v for k, v in options.items() if k != "grasp"})  # type: ignore[arg-type]
-    outcome = ideal_couple(torque, width_m, spec, grasp)
+    spec = variant(**{k: v for k, v in options.items() if k not in ("grasp", "enclosed")})  # type: ignore[arg-type]
+    grasp_actuation = ENCLOSED if options.get("enclosed") else None
+    outcome = ideal_couple(torque, width_m, spec, grasp, initial_actuation=grasp_actuation)
     kept = outcome.released
     return {"case": label, "couple_nm": torque, **outcome.as_dict(),
             "spun_and_kept": bool(abs(kept.yaw_deg - 90.0) <= 15.0 and kept.tilt_deg < 15.0 and kept.held)}
