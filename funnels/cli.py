@@ -249,7 +249,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
             "csv": str(out / "table-sliding.csv"), "plot": str(out / "table-sliding.png")}))
         return EXIT_OK
     if args.name == "robustness":
-        from funnels.experiments import run_robustness
+        from funnels.experiments import run_robustness, runs_succeeded
 
         _load(args)  # bad input, overrides included, exits 2 before anything runs
         out = args.out or Path("experiments") / args.name
@@ -258,7 +258,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
             rows = run_robustness(Path(args.file), out, args.seeds, args.workers or os.cpu_count() or 1, args.cache,
                                   progress=lambda done, total: bar.update(task, completed=done, total=total),
                                   overrides=tuple(args.set or ()), first_seed=args.seed, cluster=args.cluster)
-        succeeded = len({r["seed"] for r in rows if r["run_status"] == "SUCCESS"})  # judged by the object
+        succeeded = runs_succeeded(rows)
         print(json.dumps({"experiment": "robustness", "succeeded": succeeded, "variations": args.seeds,
                           "seeds": args.seeds, "runs_succeeded": succeeded,  # the names before issue 15's
                           "csv": str(out / "robustness.csv"), "table": str(out / "robustness.md")}))

@@ -366,8 +366,9 @@ def _robust_job(job: tuple[str, int, str | None, str, tuple[str, ...]]) -> list[
     rows = []
     skills = report["skills"] or [{"name": "-", "status": report["status"], "reason": report["reason"]}]
     verdicts = [_judged_skill(sequence, skill) for skill in skills]
-    run_status = "SUCCESS" if report["status"] == "SUCCESS" and all(v == "SUCCESS" for v, _ in verdicts) \
-        else ("FAILURE" if report["status"] == "SUCCESS" else report["status"])
+    run_status = report["status"]
+    if run_status == "SUCCESS" and any(status != "SUCCESS" for status, _ in verdicts):
+        run_status = "FAILURE"  # the controller's success, but the cube did not move as demonstrated
     for skill, (status, reason) in zip(skills, verdicts, strict=True):
         delta = skill.get("object_delta") or {}
         t = delta.get("translation_m", [float("nan")] * 3)
@@ -424,9 +425,14 @@ def run_robustness(file: Path, out: Path, seeds: int, workers: int, cache_dir: P
     return rows
 
 
+def runs_succeeded(rows: list[dict[str, Any]]) -> int:
+    """How many seeds of a sweep succeeded whole (judged by the object, `_judged_skill`)."""
+    return len({r["seed"] for r in rows if r["run_status"] == "SUCCESS"})
+
+
 def robustness_table(rows: list[dict[str, Any]], seeds: int, overrides: tuple[str, ...] = ()) -> str:
     """Per skill: how many seeds it succeeded in, its Jacobians and ticks, how the cube moved."""
-    runs_ok = len({r["seed"] for r in rows if r["run_status"] == "SUCCESS"})
+    runs_ok = runs_succeeded(rows)
     setting = f" with {', '.join(f'`{o}`' for o in overrides)}" if overrides else ""
     lines = [f"**robustness**{setting}: {runs_ok}/{seeds} runs succeeded (start ±{START_OFFSET_M * 1000:g} mm, "
              f"±{START_YAW_DEG:g}°).", "",

@@ -219,9 +219,15 @@ class CoupleOutcome:
     held: CubeMotion  # with the full couple still applied
     released: CubeMotion  # a second after the couple fell back to zero
 
+    @property
+    def spun_and_kept(self) -> bool:
+        """Issue 15's spin, judged once the couple is gone: 90° ± 15°, tilt under 15°, still held."""
+        kept = self.released
+        return abs(kept.yaw_deg - 90.0) <= 15.0 and kept.tilt_deg < 15.0 and kept.held
+
     def as_dict(self) -> dict[str, object]:
         return {"peak_yaw_deg": round(self.peak_yaw_deg, 1), "held": self.held.as_dict(),
-                "released": self.released.as_dict()}
+                "released": self.released.as_dict(), "spun_and_kept": self.spun_and_kept}
 
 
 def ideal_couple(torque_nm: float, width_m: float = 0.045, spec: HandSpec = DEFAULT_HAND, grasp: str = "pinch",
@@ -240,10 +246,12 @@ def ideal_couple(torque_nm: float, width_m: float = 0.045, spec: HandSpec = DEFA
         _, palm = scene.palm_pose_world()
         body = scene.objects[CUBE]
 
+        scene.command(actuation)  # held throughout: no actuator moves
+
         def apply(seconds: float, torque: float) -> None:
+            world_torque = list(palm.apply([0.0, 0.0, torque]))
             for _ in range(max(1, round(seconds / scene.dt_s))):
-                scene.client.applyExternalTorque(body, -1, list(palm.apply([0.0, 0.0, torque])), pb.WORLD_FRAME)
-                scene.command(actuation)
+                scene.client.applyExternalTorque(body, -1, world_torque, pb.WORLD_FRAME)
                 scene.step()
 
         peak, n_rise = 0.0, 10

@@ -249,7 +249,8 @@ class HandSimulation:
         # The hand's viscous damping, integrated exactly and apart from the solver (operator splitting):
         # stable at any rate, and no solver rows. As velocity motors (hand v2.1) it cost 425 of 706 µs a step.
         omega = omega * self._velocity_decay
-        self.client.resetJointStatesMultiDof(self.hand, self._joint_ids, [[q] for q in theta], [[w] for w in omega])
+        self.client.resetJointStatesMultiDof(self.hand, self._joint_ids, theta[:, None].tolist(),
+                                             omega[:, None].tolist())
         torque = (self.model.layout.joint_torques(self.valves.air_mass_kg, theta)
                   - self._stiffness * theta - self._damping * omega)
         self.client.setJointMotorControlArray(self.hand, self._joint_ids, pb.TORQUE_CONTROL, forces=torque)

@@ -66,9 +66,7 @@ def run(case: tuple[str, float, dict[str, object]], width_m: float) -> dict[str,
     spec = variant(**{k: v for k, v in options.items() if k not in ("grasp", "enclosed")})  # type: ignore[arg-type]
     grasp_actuation = ENCLOSED if options.get("enclosed") else None
     outcome = ideal_couple(torque, width_m, spec, grasp, initial_actuation=grasp_actuation)
-    kept = outcome.released
-    return {"case": label, "couple_nm": torque, **outcome.as_dict(),
-            "spun_and_kept": bool(abs(kept.yaw_deg - 90.0) <= 15.0 and kept.tilt_deg < 15.0 and kept.held)}
+    return {"case": label, "couple_nm": torque, **outcome.as_dict()}
 
 
 def main() -> None:

@@ -173,4 +173,3 @@ def test_the_robustness_command_ends_with_succeeded_and_variations(calibration_c
     rows = list(csv.DictReader((tmp_path / "r" / "robustness.csv").open()))
     assert last["variations"] == 1
     assert last["succeeded"] == int(all(r["status"] == "SUCCESS" for r in rows))
-    assert (tmp_path / "r" / "robustness.csv").exists()

@@ -349,8 +349,7 @@ def test_even_an_ideal_couple_cannot_leave_the_pinched_cube_turned_90_degrees_an
         outcome = ideal_couple(torque)
         assert outcome.peak_yaw_deg > 45.0, outcome  # strong enough to pass the diagonal
         assert outcome.held.tilt_deg > 15.0, outcome  # but the turn tips the cube out of the palm's plane
-        kept = outcome.released
-        assert not (abs(kept.yaw_deg - 90.0) <= 15.0 and kept.tilt_deg < 15.0 and kept.held), outcome
+        assert not outcome.spun_and_kept, outcome
 
 
 def test_the_thumb_tip_pad_meets_the_little_fingers_pad_face_to_face_in_free_motion():
