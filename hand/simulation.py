@@ -111,8 +111,8 @@ class HandSimulation:
         c.setJointMotorControlArray(self.hand, self._joint_ids, pb.VELOCITY_CONTROL,
                                     forces=[0.0] * len(self._joint_ids))
         integ = spec.integration
-        rates = np.array([integ.velocity_decay_passive_per_s if j.kind in ("twist", "lateral")
-                          else integ.velocity_decay_per_s for j in self.model.joints])
+        rate_of = {"twist": integ.velocity_decay_twist_per_s, "lateral": integ.velocity_decay_passive_per_s}
+        rates = np.array([rate_of.get(j.kind, integ.velocity_decay_per_s) for j in self.model.joints])
         self._velocity_decay = np.exp(-rates * self.dt_s)  # applied to every joint's velocity every step
         m = spec.materials
         c.changeDynamics(self.hand, -1, linearDamping=integ.link_linear_damping,

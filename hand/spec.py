@@ -40,9 +40,12 @@ class SoftChainSpec:
     bending and twist: laterally it is stiffer than the compartment's four bend joints in series
     (0.30 against 0.35/4 N·m/rad). With 0.10 lateral and 0.06 twist the fingers sagged under a
     60 g cube held sideways and the pinch slipped 4–7 mm in 4 s; with 0.30 lateral it holds within
-    1 mm at every palm inclination (docs/experiments.md). The twist is soft (0.06): a pad stuck to
-    the cube follows it until the twist torque exceeds what friction holds, so halving the twist
-    stiffness doubles how far the ring pad is carried before it slips (the shift's limit at 0.12).
+    1 mm at every palm inclination (docs/experiments.md). The twist is soft: a pad stuck to the cube
+    follows it until the twist torque exceeds what friction holds. Hand v2.1 halved it to 0.06 so the
+    ring pad was carried further in the shift; v2.3 is back at 0.12 with the twist damped near
+    critical, which settles within a control period and keeps every shift figure (docs/hand.md). A
+    stiffer twist reads faster still but the shift generalises worse (0.25: inclination 8/12), and
+    the twist is what tips a pinched cube that is turned about the palm normal (docs/experiments.md).
     """
 
     name: str
@@ -54,7 +57,7 @@ class SoftChainSpec:
     thickness_m: float = 0.014
     density_kg_m3: float = 1100.0  # silicone (Dragon Skin / Elastosil)
     bend_stiffness_nm_per_rad: float = 0.35
-    twist_stiffness_nm_per_rad: float = 0.06  # v2.0: 0.12; halved so a stuck pad follows the cube further
+    twist_stiffness_nm_per_rad: float = 0.12  # v2.1-v2.2: 0.06; v2.3 with its own decay (Integration)
     lateral_stiffness_nm_per_rad: float = 0.30
     chamber_area_m2: float = 1.2e-4  # effective pressurised area of one chamber's cross-section
     chamber_arm_m: float = 0.006  # lever from the neutral (strain-limiting) layer to the area's centre
@@ -159,7 +162,11 @@ class Integration:
     inertia_floor_kgm2: float = 1.1e-5  # scales with 1/rate²
     joint_damping_nms_per_rad: float = 0.001  # explicit, on top of the velocity decay
     velocity_decay_per_s: float = 60.0  # on the bend and bellows joints (v2.1: a velocity motor at 240)
-    velocity_decay_passive_per_s: float = 120.0  # passive knots (docs/hand.md: 60 reads faster, shifts worse)
+    velocity_decay_passive_per_s: float = 120.0  # lateral knots (docs/hand.md: 60 reads faster, shifts worse)
+    # Twist knots (v2.3): about critical for their stiffness, 2·sqrt(k/I) = 2·sqrt(0.12 / 6e-5) ≈ 90 s⁻¹,
+    # with I the floor inertia of the 4-6 links a knot turns. At 120 (v2.2) the twist was overdamped and
+    # made 67 % of a step within a control period; at 60 it makes 93 % (docs/hand.md, "v2.3").
+    velocity_decay_twist_per_s: float = 60.0
     link_angular_damping: float = 0.0  # 1/s on absolute angular velocity (v1: 12, unstable at 480 Hz)
     link_linear_damping: float = 0.5
     max_joint_speed_rad_s: float = 150.0  # beyond this the simulation is unstable: PlantFault

@@ -117,11 +117,14 @@ def test_the_shift_learnt_at_4_5_cm_palm_up_moves_a_held_out_cube_at_a_held_out_
 def test_change_target_moves_the_cube_where_an_absolute_target_is_already_met(calibration_cache, tmp_path):
     """Palm turned 90° (gravity towards the little finger), the shift learnt palm up.
 
-    The absolute target (the paper's) is met by the sagging grasp before the cube moves; the
-    demonstrated change of Δs, added to the start, makes the funnel move the cube as demonstrated.
+    The absolute target (the paper's) is met by the sagging grasp almost before the cube moves (hand
+    v2.2: unmoved; v2.3: 1.7 mm), short of what the experiments count as moved as demonstrated; the
+    demonstrated change of Δs, added to the start, makes the funnel move the cube that far.
     Shown at the sequence's earlier threshold, 0.025. At 0.015 (hand v2.1) the sag did not meet the
     absolute target, and the funnel did not meet it either (error 0.026 after 5 Jacobians).
     """
+    from funnels.experiments import MIN_MOVE_M
+
     memory = tmp_path / "m.npz"
     path = ROOT / "sequences" / "shift.yaml"
     loose = "skills.shift.threshold=0.025"
@@ -135,8 +138,8 @@ def test_change_target_moves_the_cube_where_an_absolute_target_is_already_met(ca
         shift = report["skills"][0]
         assert shift["status"] == "SUCCESS", (mode, shift["reason"])
         moved[mode] = shift.get("object_delta", {"translation_m": [0.0] * 3})["translation_m"][0]
-    assert abs(moved["absolute"]) < 0.001, moved  # met at the start: the cube never moved
-    assert moved["change"] >= 0.003, moved
+    assert abs(moved["absolute"]) < MIN_MOVE_M / 2, moved  # met by the sag: the cube hardly moved
+    assert moved["change"] >= MIN_MOVE_M, moved
 
 
 def _chain_without_spin(memory_dir: Path, cache: Path):
