@@ -20,7 +20,7 @@ import numpy as np
 
 from funnels.tree.rig import turn_figures_deg
 from hand.bullet import pb
-from hand.scenes import CUBE, CubeScene, CubeSceneConfig, grasp_actuation
+from hand.scenes import CUBE, PLASTIC_DENSITY_KG_M3, CubeScene, CubeSceneConfig, grasp_actuation
 from hand.simulation import Pose
 from hand.spec import DEFAULT_HAND, HandSpec
 
@@ -211,6 +211,11 @@ def ramped_turn(width_m: float, offset_m: float, step: float, grasp_extra: dict[
 
 # --- what an ideal couple does: is the wall the hand's actuators, or the grasp itself? ---
 
+def turned_and_kept(m: CubeMotion) -> bool:
+    """Issue 15's spin, judged with nothing turning the cube any more: 90° ± 15°, tilt under 15°, held."""
+    return abs(m.yaw_deg - 90.0) <= 15.0 and m.tilt_deg < 15.0 and m.held
+
+
 @dataclass(frozen=True)
 class CoupleOutcome:
     """The cube under a pure torque about the palm normal through its centre (no actuator moves)."""
@@ -221,9 +226,8 @@ class CoupleOutcome:
 
     @property
     def spun_and_kept(self) -> bool:
-        """Issue 15's spin, judged once the couple is gone: 90° ± 15°, tilt under 15°, still held."""
-        kept = self.released
-        return abs(kept.yaw_deg - 90.0) <= 15.0 and kept.tilt_deg < 15.0 and kept.held
+        """Issue 15's spin, judged once the couple is gone."""
+        return turned_and_kept(self.released)
 
     def as_dict(self) -> dict[str, object]:
         return {"peak_yaw_deg": round(self.peak_yaw_deg, 1), "held": self.held.as_dict(),
@@ -265,5 +269,70 @@ def ideal_couple(torque_nm: float, width_m: float = 0.045, spec: HandSpec = DEFA
             apply(scene.dt_s, torque_nm * (1.0 - (k + 1) / n_release))
         apply(1.0, 0.0)  # stepped, not advanced: a dropped cube is an outcome here, not a fault
         return CoupleOutcome(peak, held, motion(scene, start))
+    finally:
+        scene.close()
+
+
+# --- a prescribed turn: what the grasp does to the cube when its yaw is imposed ---
+
+TURN_SERVO_NM_PER_RAD = 2.0  # stiff: 0.1 N·m of the grasp's resistance costs 3° of lag
+TURN_SERVO_CAP_NM = 0.6  # six times the couple that carried the pinched cube past the diagonal (ideal_couple)
+
+
+@dataclass(frozen=True)
+class PrescribedTurn:
+    """The cube with its yaw imposed: its pose at each target, held there, and after it was let go."""
+
+    at: dict[float, CubeMotion]  # target yaw (deg) → the cube, servo still on
+    peak_torque_nm: float  # the most the servo had to apply: what the grasp resisted
+    released: CubeMotion  # a second after the servo let go at the last target
+
+    def as_dict(self) -> dict[str, object]:
+        return {"at": {f"{t:g}": m.as_dict() for t, m in self.at.items()},
+                "peak_torque_nm": round(self.peak_torque_nm, 3), "released": self.released.as_dict(),
+                "spun_and_kept": self.spun_and_kept}
+
+    @property
+    def spun_and_kept(self) -> bool:
+        """Issue 15's spin, judged a second after the servo let go."""
+        return turned_and_kept(self.released)
+
+
+def prescribed_turn(targets_deg: tuple[float, ...] = (45.0, 90.0), width_m: float = 0.045,
+                    spec: HandSpec = DEFAULT_HAND, grasp: str = "pinch", turn_s: float = 2.0,
+                    hold_s: float = 0.5) -> PrescribedTurn:
+    """Turn the grasped cube about the palm normal by a stiff yaw servo; leave its other axes to the grasp.
+
+    `ideal_couple` asks how far a given torque turns the cube. This asks the converse: if the cube's
+    yaw is made to follow a ramp (to each target in `turn_s`, held `hold_s`), what do the contacts do
+    with its tilt and centre, and does the grasp still hold it? The servo applies a torque about the
+    palm normal through the cube's centre only, capped at TURN_SERVO_CAP_NM, and critically damped for
+    the cube's own inertia. No actuator moves. A grasp in which a spin can be learnt must let the
+    cube be turned this way to 90° and stay flat and held.
+    """
+    scene = CubeScene(CubeSceneConfig(grasp=grasp, cube_width_m=width_m), spec)
+    try:
+        start = scene.cube_pose()
+        _, palm = scene.palm_pose_world()
+        body, normal = scene.objects[CUBE], palm.apply([0.0, 0.0, 1.0])
+        scene.command(scene.actuation())  # held throughout: no actuator moves
+        mass = PLASTIC_DENSITY_KG_M3 * width_m**3
+        damping = 2.0 * np.sqrt(TURN_SERVO_NM_PER_RAD * mass * width_m**2 / 6.0)  # critical, for a cube's inertia
+        peak, at, yaw = 0.0, {}, 0.0
+        for target in targets_deg:
+            ramp, hold = round(turn_s / scene.dt_s), round(hold_s / scene.dt_s)
+            for k in range(ramp + hold):
+                aim = yaw + (target - yaw) * min(1.0, (k + 1) / ramp)
+                rate = float(np.array(scene.client.getBaseVelocity(body)[1]) @ normal)
+                error = np.radians(aim - motion(scene, start).yaw_deg)
+                torque = float(np.clip(TURN_SERVO_NM_PER_RAD * error - damping * rate,
+                                       -TURN_SERVO_CAP_NM, TURN_SERVO_CAP_NM))
+                peak = max(peak, abs(torque))
+                scene.client.applyExternalTorque(body, -1, list(normal * torque), pb.WORLD_FRAME)
+                scene.step()
+            at[target], yaw = motion(scene, start), target
+        for _ in range(round(1.0 / scene.dt_s)):  # stepped, not advanced: a dropped cube is an outcome here
+            scene.step()
+        return PrescribedTurn(at, peak, motion(scene, start))
     finally:
         scene.close()

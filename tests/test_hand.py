@@ -352,6 +352,26 @@ def test_even_an_ideal_couple_cannot_leave_the_pinched_cube_turned_90_degrees_an
         assert not outcome.spun_and_kept, outcome
 
 
+def test_a_turn_imposed_on_the_pinched_cube_tips_it_through_the_twist_knots_and_does_not_stay():
+    """The converse of the ideal couple (`scripts/spin_prescribed_turn.py`): the cube's yaw is made to
+    follow 0 → 45° → 90°, and the grasp decides the rest. The pads stuck to the cube follow it
+    sideways on their twist knots, which also lift a curled pad, so the turn tips the cube; stiffer
+    knots tip it less (they carry it sideways instead). Let go at 90°, it is not left turned and flat."""
+    from dataclasses import replace
+
+    from hand.open_loop import prescribed_turn
+
+    turn = prescribed_turn()
+    assert turn.at[45.0].held and abs(turn.at[45.0].yaw_deg - 45.0) < 5.0, turn  # the servo did turn it
+    assert turn.at[45.0].tilt_deg > 10.0 and turn.at[90.0].tilt_deg > 15.0, turn
+    assert not turn.spun_and_kept, turn
+    from hand.spec import DEFAULT_HAND
+
+    stiff = replace(DEFAULT_HAND, fingers=tuple(replace(f, twist_stiffness_nm_per_rad=1.0)
+                                                for f in DEFAULT_HAND.fingers))
+    assert prescribed_turn((45.0,), spec=stiff).at[45.0].tilt_deg < turn.at[45.0].tilt_deg - 5.0
+
+
 def test_the_thumb_tip_pad_meets_the_little_fingers_pad_face_to_face_in_free_motion():
     """Issue 14's Kapandji test, for the finger this model passes it with (docs/hand.md: not the others)."""
     from hand.reach import OPPOSED, thumb_reach

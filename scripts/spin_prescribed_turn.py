@@ -1,0 +1,62 @@
+"""Issue 15's spin: if the cube's yaw is imposed, what does the pinch do with the rest of its pose?
+
+`scripts/spin_ideal_couple.py` applies a torque and asks how far the cube turns. This script
+imposes the turn instead (`hand.open_loop.prescribed_turn`): a stiff servo on the cube's yaw about
+the palm normal ramps it to 45° and then to 90°, with no actuator moving, and the contacts decide
+its tilt and centre. It separates what the grasp allows from what any actuator could produce.
+
+It is run on the hand as it is and on copies that change the fingers' passive knots, the axes that
+let a pad stuck to the cube follow it sideways: the twist knot (about the finger's own axis, which
+also lifts a curled pad, and so tips the cube) and the lateral knot (about the palm normal, which
+does not). One JSON line per case.
+
+    python scripts/spin_prescribed_turn.py [--width 0.045] [--workers 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
+
+from hand.open_loop import prescribed_turn
+from hand.spec import DEFAULT_HAND, HandSpec
+
+CASES: list[tuple[str, float | None, float | None, str]] = [  # (label, twist, lateral N·m/rad, grasp)
+    ("the hand (twist 0.12, lateral 0.30), pinch", None, None, "pinch"),
+    ("twist 0.06 (v2.2)", 0.06, None, "pinch"),
+    ("twist 0.25", 0.25, None, "pinch"),
+    ("twist 1.0", 1.0, None, "pinch"),
+    ("twist 1.0, lateral 0.10", 1.0, 0.10, "pinch"),
+    ("the hand, palm grasp", None, None, "palm"),
+]
+
+
+def knots(twist: float | None, lateral: float | None) -> HandSpec:
+    """The hand with every finger's and the thumb tip's passive knots changed (None: as they are)."""
+    def chain(c):  # type: ignore[no-untyped-def]
+        c = replace(c, twist_stiffness_nm_per_rad=twist) if twist is not None else c
+        return replace(c, lateral_stiffness_nm_per_rad=lateral) if lateral is not None else c
+
+    return replace(DEFAULT_HAND, fingers=tuple(chain(f) for f in DEFAULT_HAND.fingers),
+                   thumb=replace(DEFAULT_HAND.thumb, tip=chain(DEFAULT_HAND.thumb.tip)))
+
+
+def run(case: tuple[str, float | None, float | None, str], width_m: float) -> dict[str, object]:
+    label, twist, lateral, grasp = case
+    return {"case": label, **prescribed_turn(width_m=width_m, spec=knots(twist, lateral), grasp=grasp).as_dict()}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--width", type=float, default=0.045, help="cube width, m")
+    parser.add_argument("--workers", type=int, default=2)
+    args = parser.parse_args()
+    with ProcessPoolExecutor(args.workers) as pool:
+        for row in pool.map(run, CASES, [args.width] * len(CASES)):
+            print(json.dumps(row))
+
+
+if __name__ == "__main__":
+    main()
