@@ -9,6 +9,7 @@ control period, and whether the change ever went the wrong way first (a sign rev
 
     python benchmarks/step_response.py [--steps 0.05 0.2] [--conditions free clamp]
         [--hz 480 --floor 6.25e-6 --damping 0.001 --angular-damping 12 --valve 0.1]   (to compare settings)
+        [--twist-stiffness 0.06 --twist-decay 120]   (hand v2.2's twist knots; docs/hand.md, "v2.3")
 """
 
 from __future__ import annotations
@@ -89,11 +90,22 @@ def main() -> None:
     parser.add_argument("--damping", type=float, default=integration.joint_damping_nms_per_rad)
     parser.add_argument("--angular-damping", type=float, default=integration.link_angular_damping)
     parser.add_argument("--valve", type=float, default=pneumatics.full_fill_time_s, help="full fill time, s")
+    parser.add_argument("--twist-stiffness", type=float, default=DEFAULT_HAND.fingers[0].twist_stiffness_nm_per_rad,
+                        help="every finger's and the thumb tip's twist knots, N·m/rad")
+    parser.add_argument("--twist-decay", type=float, default=integration.velocity_decay_twist_per_s,
+                        help="the twist knots' velocity decay, 1/s")
     args = parser.parse_args()
+
+    def knots(chain):  # type: ignore[no-untyped-def]
+        return replace(chain, twist_stiffness_nm_per_rad=args.twist_stiffness)
+
     spec = replace(DEFAULT_HAND, pneumatics=replace(pneumatics, full_fill_time_s=args.valve),
+                   fingers=tuple(knots(f) for f in DEFAULT_HAND.fingers),
+                   thumb=replace(DEFAULT_HAND.thumb, tip=knots(DEFAULT_HAND.thumb.tip)),
                    integration=replace(integration, physics_hz=args.hz, solver_iterations=args.iterations,
                                        inertia_floor_kgm2=args.floor, joint_damping_nms_per_rad=args.damping,
-                                       link_angular_damping=args.angular_damping))
+                                       link_angular_damping=args.angular_damping,
+                                       velocity_decay_twist_per_s=args.twist_decay))
     names = spec.sensors
     t0 = time.perf_counter()
     worst, reversals, judged = 1.0, [], 0
@@ -117,6 +129,7 @@ def main() -> None:
                       "reversed": reversals[:20], "responses_judged": judged,
                       "physics_hz": args.hz, "inertia_floor_kgm2": args.floor, "joint_damping": args.damping,
                       "angular_damping": args.angular_damping, "valve_full_fill_s": args.valve,
+                      "twist_stiffness": args.twist_stiffness, "twist_decay": args.twist_decay,
                       "wall_s": round(time.perf_counter() - t0, 1)}))
 
 
