@@ -2,8 +2,8 @@
 
 Each path is found by a deterministic search and judged by the cube, never by a sensor:
 - **shift**: from the pinch grasp, ramp the thumb's swing (0.03 a control period) until the cube
-  has moved at least 1 cm along +x (towards the little finger) with its tilt under 15° and still
-  held; then the found swing is replayed in a new scene and held for a second, and judged again.
+  has moved at least 1 cm along +x (towards the little finger) with its tilt and its turn under 15°
+  and still held; then the found swing is replayed in a new scene and held for a second, and judged again.
 - **pass**: from the shifted cube, curl the little finger as the ring finger is curled in the
   pinch, then deflate the ring finger (the paper's gait): the cube must end on the little finger,
   off the ring finger, still held by the thumb, not dropped.
@@ -29,6 +29,7 @@ SWING = "thumb.scaffold.2"
 SWING_STEP = 0.03  # a control period's step, as the shift funnel's largest
 SHIFT_M = 0.01  # issue 14: at least 1 cm towards the little finger
 MAX_TILT_DEG = 15.0
+MAX_SHIFT_YAW_DEG = 15.0  # a shift translates: a cube turning over as it goes is not one (2.8 cm at swing 0.51: +54°)
 MAX_DROP_M = 0.01
 
 
@@ -73,7 +74,8 @@ def _ramp(scene: CubeScene, actuation: np.ndarray, name: str, target: float, ste
 
 
 def _shifted(motion_: CubeMotion) -> bool:
-    return motion_.dx_m >= SHIFT_M and motion_.tilt_deg < MAX_TILT_DEG and motion_.held
+    return (motion_.dx_m >= SHIFT_M and motion_.tilt_deg < MAX_TILT_DEG and abs(motion_.yaw_deg) < MAX_SHIFT_YAW_DEG
+            and motion_.held)
 
 
 def find_shift(width_m: float, inclination_deg: float = 0.0, max_swing: float = 0.6) -> float | None:

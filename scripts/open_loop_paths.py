@@ -25,7 +25,7 @@ def main() -> None:
         swing = find_shift(width, args.inclination)
         row: dict[str, object] = {"width_m": width, "inclination_deg": args.inclination, "swing": swing}
         if swing is None:
-            row["shift"] = {"succeeded": False, "reason": "no swing up to 0.6 moved it 1 cm held and untilted"}
+            row["shift"] = {"succeeded": False, "reason": "no swing up to 0.6 shifted it 1 cm, held and flat"}
         else:
             row.update(replay_shift_and_pass(width, swing, args.inclination))
         print(json.dumps(row))

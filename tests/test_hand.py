@@ -312,7 +312,7 @@ def test_an_open_loop_swing_shifts_the_pinched_cube_a_centimetre_and_the_gait_pa
     result = replay_shift_and_pass(width_m, swing)
     shift, passed = result["shift"], result["pass"]
     # judged by the cube: a centimetre towards the little finger, untilted, still pinched after a second's hold
-    assert shift["dx_mm"] >= 10.0 and shift["tilt_deg"] < 15.0 and shift["held"], shift
+    assert shift["dx_mm"] >= 10.0 and shift["tilt_deg"] < 15.0 and abs(shift["yaw_deg"]) < 15.0 and shift["held"], shift
     assert {"thumb", "ring"} <= set(shift["contacts_n"])
     # after the ring finger deflates the cube rests on the little finger, off the ring finger, not dropped
     assert "little" in passed["contacts_n"] and "ring" not in passed["contacts_n"], passed
