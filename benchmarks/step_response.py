@@ -96,12 +96,8 @@ def main() -> None:
                         help="the twist knots' velocity decay, 1/s")
     args = parser.parse_args()
 
-    def knots(chain):  # type: ignore[no-untyped-def]
-        return replace(chain, twist_stiffness_nm_per_rad=args.twist_stiffness)
-
-    spec = replace(DEFAULT_HAND, pneumatics=replace(pneumatics, full_fill_time_s=args.valve),
-                   fingers=tuple(knots(f) for f in DEFAULT_HAND.fingers),
-                   thumb=replace(DEFAULT_HAND.thumb, tip=knots(DEFAULT_HAND.thumb.tip)),
+    hand = DEFAULT_HAND.with_soft_chains(twist_stiffness_nm_per_rad=args.twist_stiffness)
+    spec = replace(hand, pneumatics=replace(pneumatics, full_fill_time_s=args.valve),
                    integration=replace(integration, physics_hz=args.hz, solver_iterations=args.iterations,
                                        inertia_floor_kgm2=args.floor, joint_damping_nms_per_rad=args.damping,
                                        link_angular_damping=args.angular_damping,

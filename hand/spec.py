@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 P_ATM_PA = 101_325.0
 R_AIR_J_PER_KG_K = 287.05
@@ -217,6 +217,11 @@ class HandSpec:
             names += [f"{chain.name}.strain.{kind}" for kind in STRAIN_KINDS]
         names += [f"thumb.bend.{i}" for i in range(1, len(self.thumb.scaffold) + 1)]
         return tuple(names)
+
+    def with_soft_chains(self, **changes: float) -> HandSpec:
+        """A copy with every finger and the thumb tip changed alike (the knots, the pads): for experiments."""
+        fingers = tuple(replace(f, **changes) for f in self.fingers)
+        return replace(self, fingers=fingers, thumb=replace(self.thumb, tip=replace(self.thumb.tip, **changes)))
 
     def fingerprint(self) -> str:
         """A short hash of every number above: a calibration made for another hand is refused."""

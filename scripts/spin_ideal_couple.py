@@ -27,14 +27,10 @@ from hand.spec import DEFAULT_HAND, HandSpec
 
 def variant(pad_m: float = 0.0, finger_friction: float | None = None, twist: float | None = None) -> HandSpec:
     """The hand with rounded pads of `pad_m` (0: flat), another finger friction, another twist stiffness."""
-    spec = DEFAULT_HAND
-
-    def chain(c):  # type: ignore[no-untyped-def]
-        c = replace(c, pad_radius_m=pad_m) if pad_m else c
-        return replace(c, twist_stiffness_nm_per_rad=twist) if twist is not None else c
-
-    spec = replace(spec, fingers=tuple(chain(f) for f in spec.fingers),
-                   thumb=replace(spec.thumb, tip=chain(spec.thumb.tip)))
+    changes = {"pad_radius_m": pad_m} if pad_m else {}
+    if twist is not None:
+        changes["twist_stiffness_nm_per_rad"] = twist
+    spec = DEFAULT_HAND.with_soft_chains(**changes)
     if finger_friction is not None:
         spec = replace(spec, materials=replace(spec.materials, lateral_friction=finger_friction))
     return spec

@@ -6,9 +6,9 @@ the palm normal ramps it to 45° and then to 90°, with no actuator moving, and 
 its tilt and centre. It separates what the grasp allows from what any actuator could produce.
 
 It is run on the hand as it is and on copies that change the fingers' passive knots, the axes that
-let a pad stuck to the cube follow it sideways: the twist knot (about the finger's own axis, which
-also lifts a curled pad, and so tips the cube) and the lateral knot (about the palm normal, which
-does not). One JSON line per case.
+let a pad stuck to the cube follow it sideways: the twist knot (about the finger's own axis, so it
+also turns a curled pad's face about the pinch axis) and the lateral knot (about the palm normal).
+One JSON line per case.
 
     python scripts/spin_prescribed_turn.py [--width 0.045] [--workers 2]
 """
@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import json
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import replace
 
 from hand.open_loop import prescribed_turn
 from hand.spec import DEFAULT_HAND, HandSpec
@@ -35,12 +34,8 @@ CASES: list[tuple[str, float | None, float | None, str]] = [  # (label, twist, l
 
 def knots(twist: float | None, lateral: float | None) -> HandSpec:
     """The hand with every finger's and the thumb tip's passive knots changed (None: as they are)."""
-    def chain(c):  # type: ignore[no-untyped-def]
-        c = replace(c, twist_stiffness_nm_per_rad=twist) if twist is not None else c
-        return replace(c, lateral_stiffness_nm_per_rad=lateral) if lateral is not None else c
-
-    return replace(DEFAULT_HAND, fingers=tuple(chain(f) for f in DEFAULT_HAND.fingers),
-                   thumb=replace(DEFAULT_HAND.thumb, tip=chain(DEFAULT_HAND.thumb.tip)))
+    changes = {"twist_stiffness_nm_per_rad": twist, "lateral_stiffness_nm_per_rad": lateral}
+    return DEFAULT_HAND.with_soft_chains(**{k: v for k, v in changes.items() if v is not None})
 
 
 def run(case: tuple[str, float | None, float | None, str], width_m: float) -> dict[str, object]:

@@ -357,8 +357,6 @@ def test_a_turn_imposed_on_the_pinched_cube_tips_it_through_the_twist_knots_and_
     follow 0 → 45° → 90°, and the grasp decides the rest. The pads stuck to the cube follow it
     sideways on their twist knots, which also lift a curled pad, so the turn tips the cube; stiffer
     knots tip it less (they carry it sideways instead). Let go at 90°, it is not left turned and flat."""
-    from dataclasses import replace
-
     from hand.open_loop import prescribed_turn
 
     turn = prescribed_turn()
@@ -367,8 +365,7 @@ def test_a_turn_imposed_on_the_pinched_cube_tips_it_through_the_twist_knots_and_
     assert not turn.spun_and_kept, turn
     from hand.spec import DEFAULT_HAND
 
-    stiff = replace(DEFAULT_HAND, fingers=tuple(replace(f, twist_stiffness_nm_per_rad=1.0)
-                                                for f in DEFAULT_HAND.fingers))
+    stiff = DEFAULT_HAND.with_soft_chains(twist_stiffness_nm_per_rad=1.0)
     assert prescribed_turn((45.0,), spec=stiff).at[45.0].tilt_deg < turn.at[45.0].tilt_deg - 5.0
 
 
