@@ -136,11 +136,12 @@ LITTLE_CURLED = {"little.proximal": 0.9, "little.distal": 0.15}  # as the ring f
 
 @dataclass(frozen=True)
 class Couple:
-    """Settings applied one after another from a pinch; the pinch may differ from the scene's own."""
+    """Settings applied one after another from a grasp (the pinch unless said), which may differ from its own."""
 
     settings: list[dict[str, float]]
-    grasp_extra: dict[str, float] | None = None  # inflated as well while the pinch forms
+    grasp_extra: dict[str, float] | None = None  # inflated as well while the grasp forms
     cube_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    grasp: str = "pinch"
 
 
 COUPLES: dict[str, Couple] = {
@@ -169,17 +170,17 @@ def spun(m: CubeMotion) -> bool:
 
 
 def _pinch_with(width_m: float, inclination_deg: float = 0.0, grasp_extra: dict[str, float] | None = None,
-                cube_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> CubeScene:
-    """The pinch for this width (`hand.scenes.grasp_actuation`), with `grasp_extra` inflated as it forms."""
-    grasp = None if grasp_extra is None else {**grasp_actuation("pinch", width_m), **grasp_extra}
-    return CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, palm_inclination_deg=inclination_deg,
-                                     initial_actuation=grasp, cube_offset_m=cube_offset_m))
+                cube_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0), grasp: str = "pinch") -> CubeScene:
+    """The grasp for this width (`hand.scenes.grasp_actuation`), with `grasp_extra` inflated as it forms."""
+    actuation = None if grasp_extra is None else {**grasp_actuation(grasp, width_m), **grasp_extra}
+    return CubeScene(CubeSceneConfig(grasp=grasp, cube_width_m=width_m, palm_inclination_deg=inclination_deg,
+                                     initial_actuation=actuation, cube_offset_m=cube_offset_m))
 
 
 def try_couple(couple: Couple, width_m: float = 0.045, dwell_s: float = 1.0,
                inclination_deg: float = 0.0) -> list[tuple[dict[str, float], CubeMotion]]:
-    """Apply each setting in turn from the pinch (quasi-statically: settled `dwell_s`); the cube after each."""
-    scene = _pinch_with(width_m, inclination_deg, couple.grasp_extra, couple.cube_offset_m)
+    """Apply each setting in turn from the couple's grasp (quasi-statically: settled `dwell_s`); the cube after each."""
+    scene = _pinch_with(width_m, inclination_deg, couple.grasp_extra, couple.cube_offset_m, couple.grasp)
     try:
         start, actuation = scene.cube_pose(), scene.actuation()
         path = []
@@ -302,7 +303,7 @@ class PrescribedTurn:
 
 def prescribed_turn(targets_deg: tuple[float, ...] = (45.0, 90.0), width_m: float = 0.045,
                     spec: HandSpec = DEFAULT_HAND, grasp: str = "pinch", turn_s: float = 2.0,
-                    hold_s: float = 0.5) -> PrescribedTurn:
+                    hold_s: float = 0.5, initial_actuation: dict[str, float] | None = None) -> PrescribedTurn:
     """Turn the grasped cube about the palm normal by a stiff yaw servo; leave its other axes to the grasp.
 
     `ideal_couple` asks how far a given torque turns the cube. This asks the converse: if the cube's
@@ -310,9 +311,9 @@ def prescribed_turn(targets_deg: tuple[float, ...] = (45.0, 90.0), width_m: floa
     with its tilt and centre, and does the grasp still hold it? The servo applies a torque about the
     palm normal through the cube's centre only, capped at TURN_SERVO_CAP_NM, and critically damped for
     the cube's own inertia. No actuator moves. A grasp in which a spin can be learnt must let the
-    cube be turned this way to 90° and stay flat and held.
+    cube be turned this way to 90° and stay flat and held. `initial_actuation` forms another grasp.
     """
-    scene = CubeScene(CubeSceneConfig(grasp=grasp, cube_width_m=width_m), spec)
+    scene = CubeScene(CubeSceneConfig(grasp=grasp, cube_width_m=width_m, initial_actuation=initial_actuation), spec)
     try:
         start = scene.cube_pose()
         _, palm = scene.palm_pose_world()
