@@ -7,7 +7,10 @@ three things of it, each judged by the cube (`hand.open_loop`):
 
 - **the swing**: the thumb's swing set to 0.2 … 1.0, each setting held 1 s (`try_couple`);
 - **a prescribed turn** to 45° and 90° by a stiff servo on the cube's yaw (`prescribed_turn`);
-- **an ideal couple** of 0.1, 0.2 and 0.3 N·m about the palm normal (`ideal_couple`).
+- **an ideal couple** of 0.1, 0.2 and 0.3 N·m about the palm normal (`ideal_couple`);
+- **the couple repeated**: 0.3 N·m raised over 2 s and lowered over 1 s, four times; then once more
+  with the middle and ring fingers let go to 0.7 and the thumb tip to 0.2 while it is on, and
+  curled again before it is lowered.
 
 One JSON line each. Measured, not built: no funnel uses this grasp.
 
@@ -20,11 +23,55 @@ import argparse
 import json
 from concurrent.futures import ProcessPoolExecutor
 
-from hand.open_loop import SWING, Couple, ideal_couple, prescribed_turn, try_couple
-from hand.scenes import INITIAL_GRASP
+from hand.bullet import pb
+from hand.open_loop import SWING, Couple, CubeMotion, ideal_couple, motion, prescribed_turn, try_couple
+from hand.scenes import CUBE, INITIAL_GRASP, CubeScene, CubeSceneConfig
 
 CURLED = {**{f"{finger}.{chamber}": 1.0 for finger in ("index", "middle", "ring", "little")
              for chamber in ("proximal", "distal")}, "thumb.tip": 0.4}  # on top of the palm grasp
+
+
+LET_GO = {"middle.proximal": 0.7, "middle.distal": 0.7, "ring.proximal": 0.7, "ring.distal": 0.7, "thumb.tip": 0.2}
+
+
+def repeated_couple(torque_nm: float, times: int, let_go: dict[str, float]) -> list[tuple[str, CubeMotion]]:
+    """The couple raised and lowered `times` times, then once more with `let_go` set while it is on."""
+    scene = CubeScene(CubeSceneConfig(grasp="palm", initial_actuation={**INITIAL_GRASP, **CURLED}))
+    try:
+        start, actuation = scene.cube_pose(), scene.actuation()
+        _, palm = scene.palm_pose_world()
+        body, normal = scene.objects[CUBE], palm.apply([0.0, 0.0, 1.0])
+        scene.command(actuation)
+
+        def apply(seconds: float, torque: float) -> None:
+            for _ in range(max(1, round(seconds / scene.dt_s))):
+                scene.client.applyExternalTorque(body, -1, list(normal * torque), pb.WORLD_FRAME)
+                scene.step()
+
+        def couple(between: tuple[dict[str, float], ...] = ()) -> tuple[CubeMotion, CubeMotion]:
+            for k in range(1, 11):
+                apply(0.2, torque_nm * k / 10)
+            for setting in between:
+                changed = actuation.copy()
+                for name, value in setting.items():
+                    changed[scene.actuators.index(name)] = value
+                scene.command(changed)
+                apply(1.0, torque_nm)
+            on = motion(scene, start)
+            for k in range(10):
+                apply(0.1, torque_nm * (1 - (k + 1) / 10))
+            apply(0.5, 0.0)
+            return on, motion(scene, start)
+
+        path = []
+        for n in range(times):
+            on, off = couple()
+            path += [(f"couple {n + 1} on", on), (f"couple {n + 1} off", off)]
+        curled_again = {name: float(actuation[scene.actuators.index(name)]) for name in let_go}
+        on, off = couple((let_go, curled_again))
+        return [*path, ("let go, curled again, on", on), ("let go, curled again, off", off)]
+    finally:
+        scene.close()
 
 
 def run(case: tuple[str, float]) -> dict[str, object]:
@@ -35,6 +82,10 @@ def run(case: tuple[str, float]) -> dict[str, object]:
     if kind == "turn":
         return {"case": "prescribed turn", **prescribed_turn(grasp="palm",
                                                              initial_actuation={**INITIAL_GRASP, **CURLED}).as_dict()}
+    if kind == "repeated":
+        path = repeated_couple(value, 4, LET_GO)
+        steps = [{"step": k, **m.as_dict()} for k, m in path]
+        return {"case": "the couple repeated", "couple_nm": value, "path": steps}
     outcome = ideal_couple(value, grasp="palm", initial_actuation={**INITIAL_GRASP, **CURLED})
     return {"case": "ideal couple", "couple_nm": value, **outcome.as_dict()}
 
@@ -43,7 +94,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args()
-    cases = [("swing", 0.0), ("turn", 0.0), ("couple", 0.1), ("couple", 0.2), ("couple", 0.3)]
+    cases = [("repeated", 0.3), ("swing", 0.0), ("turn", 0.0), ("couple", 0.1), ("couple", 0.2), ("couple", 0.3)]
     with ProcessPoolExecutor(args.workers) as pool:
         for row in pool.map(run, cases):
             print(json.dumps(row))
