@@ -4,9 +4,9 @@
 # actuation held); `funnels run` records any missing demonstration before it starts.
 #
 # Status (docs/experiments.md): spin is not reproduced — it runs out of Jacobians and the sequence
-# stops there. Without it, `--set "tree={sequence: [clamp, shift, shift, gait]}"` succeeds: the two
-# shifts move the cube about 1 cm towards the little finger and the gait leaves it held by the
-# thumb, middle and little fingers, off the ring finger (tested in tests/test_control_on_hand.py).
+# stops there. Without it, `--set "tree={sequence: [clamp, shift, gait]}"` succeeds: the shift moves
+# the cube more than 1 cm towards the little finger and the gait leaves it held by the thumb, middle
+# and little fingers, off the ring finger (tested in tests/test_control_on_hand.py).
 sequence: cube_reconfiguration
 scene:
   task: cube
@@ -41,9 +41,12 @@ skills:
     entry: {contact: [thumb, middle]}
     memory: memories/cube.spin.npz
   shift:
-    # towards the little finger; the same funnel as sequences/shift.yaml, run twice (about 5 mm each)
+    # towards the little finger: sequences/shift.yaml's funnel with a 2 cm demonstration, so that one
+    # shift moves the cube the centimetre the task asks (hand v2.3: +12.0 mm; from 10 perturbed starts
+    # +10.7 to +13.8 mm, 9/10 with clamp and gait). With shift.yaml's 1 cm it moves 7 mm and had to run
+    # twice, and a second shift pushed the swing past 0.55, where the pinched cube snaps over (8/10).
     type: funnel
-    demo: {translate_m: 0.01, axis: x, over_s: 2.0}
+    demo: {translate_m: 0.02, axis: x, over_s: 2.0}
     target_dims: [ring.strain.twist, ring.strain.proximal]
     actuators: [thumb.scaffold.2, thumb.scaffold.3, little.proximal, little.distal]
     threshold: 0.018  # as sequences/shift.yaml
@@ -61,4 +64,4 @@ skills:
       - {set: {little.proximal: 0.9, little.distal: 0.15}, over_s: 1.0, hold_s: 0.5}
       - {set: {ring.proximal: 0.0, ring.distal: 0.0}, over_s: 1.0, hold_s: 0.6}
 tree:
-  sequence: [clamp, spin, shift, shift, gait]
+  sequence: [clamp, spin, shift, gait]

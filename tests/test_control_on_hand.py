@@ -147,7 +147,7 @@ def _chain_without_spin(memory_dir: Path, cache: Path):
 
     memories = [f"skills.{n}.memory={memory_dir}/{n}.npz" for n in ("clamp", "spin", "shift")]
     sequence = load_sequence(ROOT / "sequences" / "cube_reconfiguration.yaml",
-                             [*memories, "tree={sequence: [clamp, shift, shift, gait]}"])
+                             [*memories, "tree={sequence: [clamp, shift, gait]}"])
     rig = build_rig(sequence, 0, cache, show_progress=False)
     start_height = rig.object_pose()[0][2]
     report = run_sequence(sequence, RunOptions(cache_dir=cache, echo=lambda line: None), rig=rig)
@@ -156,20 +156,18 @@ def _chain_without_spin(memory_dir: Path, cache: Path):
 
 def test_reconfiguration_without_spin_clamps_shifts_and_gaits_the_cube_then_does_it_again_from_memory(
         calibration_cache, tmp_path):
-    """clamp → shift → shift → gait of sequences/cube_reconfiguration.yaml (spin is not reproduced yet),
-    judged by the cube: the two shifts carry it at least 1 cm towards the little finger (issue 15); then the
-    same from the stored memories, which probes fewer Jacobians."""
+    """clamp → shift → gait of sequences/cube_reconfiguration.yaml (spin is not reproduced yet), judged by
+    the cube: the shift carries it at least 1 cm towards the little finger (issue 15) without turning it;
+    then the same from the stored memories, which probes fewer Jacobians."""
     rig, start_height, report = _chain_without_spin(tmp_path, calibration_cache)
     try:
         assert report["status"] == "SUCCESS", report["reason"]
-        assert [s["status"] for s in report["skills"]] == ["SUCCESS"] * 4
-        clamp, shift, second, gait = report["skills"]
+        assert [s["status"] for s in report["skills"]] == ["SUCCESS"] * 3
+        clamp, shift, gait = report["skills"]
         assert clamp["jacobians_probed"] >= 1  # the clamp really squeezed: its target was not met at the start
         assert {"thumb", "ring"} <= set(clamp["contacts_after_n"])  # through them
-        moved = shift["object_delta"]["translation_m"][0] + second["object_delta"]["translation_m"][0]
-        assert moved >= 0.01, moved  # the cube, not the error
-        assert second["jacobians_probed"] == 0  # the first shift's Jacobian carried on
-        assert abs(shift["object_delta"]["yaw_deg"]) + abs(second["object_delta"]["yaw_deg"]) < 10
+        assert shift["object_delta"]["translation_m"][0] >= 0.01, shift["object_delta"]  # the cube, not the error
+        assert abs(shift["object_delta"]["yaw_deg"]) < 10 and shift["object_delta"]["tilt_deg"] < 15
         touching = set(rig.true_contacts())
         assert "little" in touching and "ring" not in touching, touching
         assert set(gait["contacts_after_n"]) == touching  # the report says so too
@@ -181,7 +179,7 @@ def test_reconfiguration_without_spin_clamps_shifts_and_gaits_the_cube_then_does
     assert again["status"] == "SUCCESS", again["reason"]
     probed = [sum(s.get("jacobians_probed", 0) for s in r["skills"]) for r in (report, again)]
     assert probed[1] < probed[0], probed
-    assert sum(s["object_delta"]["translation_m"][0] for s in again["skills"][1:3]) >= 0.01
+    assert again["skills"][1]["object_delta"]["translation_m"][0] >= 0.01
 
 
 @pytest.mark.xfail(strict=True, reason=(
