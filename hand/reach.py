@@ -60,8 +60,12 @@ class PadKinematics:
         return out
 
 
-def thumb_reach(sim: HandSimulation, finger: str, generations: int = 40, seed: int = 0) -> Reach:
-    """The closest the thumb-tip pad comes to `finger`'s pad, over thumb, finger and palm actuation."""
+def thumb_reach(sim: HandSimulation, finger: str, generations: int = 40, seed: int = 0,
+                opposed: float = OPPOSED) -> Reach:
+    """The closest the thumb-tip pad comes to `finger`'s pad, over thumb, finger and palm actuation.
+
+    The pads must face each other: the cosine between their normals at most `opposed` (−0.5: 120°).
+    """
     kin = PadKinematics(sim)
     names = ["thumb.tip", "thumb.scaffold.1", "thumb.scaffold.2", "thumb.scaffold.3",
              f"{finger}.proximal", f"{finger}.distal", "palm"]
@@ -77,7 +81,7 @@ def thumb_reach(sim: HandSimulation, finger: str, generations: int = 40, seed: i
 
     def distance(x: np.ndarray) -> float:  # pads that do not face each other are not an opposition
         d, facing = measure(x)
-        return d + 0.05 * max(0.0, facing - OPPOSED)
+        return d + 0.05 * max(0.0, facing - opposed)
 
     # global first (the distance has local minima: the thumb can come round either side), then polished
     found = differential_evolution(distance, [(0.0, 1.0)] * len(names), seed=seed, maxiter=generations,
@@ -89,15 +93,24 @@ def thumb_reach(sim: HandSimulation, finger: str, generations: int = 40, seed: i
 
 
 def main() -> None:
-    """python -m hand.reach: the closest thumb-to-fingertip pad opposition for every finger, as JSON lines."""
+    """python -m hand.reach [--opposed C]: the closest thumb-to-fingertip pad opposition for every finger, as JSON.
+
+    `--opposed 1` drops the facing condition (where the pad centres can meet at all, however the pads face).
+    """
+    import argparse
     import json
 
+    parser = argparse.ArgumentParser(description=main.__doc__.splitlines()[0])
+    parser.add_argument("--opposed", type=float, default=OPPOSED,
+                        help="largest cosine between the pad normals (-0.5: at least 120° apart; 1: any)")
+    args = parser.parse_args()
     sim = HandSimulation(gravity=False)
     try:
         for finger in (f.name for f in sim.spec.fingers):
-            r = thumb_reach(sim, finger)
+            r = thumb_reach(sim, finger, opposed=args.opposed)
             print(json.dumps({"finger": finger, "distance_mm": round(r.distance_m * 1000, 2),
-                              "facing_cos": round(r.facing, 3), "reached": r.distance_m < 0.002 and r.facing < OPPOSED,
+                              "facing_cos": round(r.facing, 3),
+                              "reached": r.distance_m < 0.002 and r.facing < args.opposed,
                               "actuation": r.actuation}))
     finally:
         sim.close()
