@@ -10,6 +10,7 @@ control period, and whether the change ever went the wrong way first (a sign rev
     python benchmarks/step_response.py [--steps 0.05 0.2] [--conditions free clamp]
         [--hz 480 --floor 6.25e-6 --damping 0.001 --angular-damping 12 --valve 0.1]   (to compare settings)
         [--twist-stiffness 0.06 --twist-decay 120]   (hand v2.2's twist knots; docs/hand.md, "v2.3")
+        [--trace ACTUATOR SENSOR]...   (instead of the table: how that sensor moves, every 10 ms)
 """
 
 from __future__ import annotations
@@ -79,6 +80,21 @@ def scenes(conditions: list[str], spec: HandSpec) -> Iterator[tuple[str, HandSim
         scene.close()
 
 
+def trace(spec: HandSpec, conditions: list[str], steps: list[float], pairs: list[list[str]]) -> None:
+    """Print each (actuator, sensor) pair's response, sample by sample; the last line is JSON."""
+    traces: dict[str, dict[str, object]] = {}
+    for condition, sim, base in scenes(conditions, spec):
+        span = nominal_ranges(spec, sim.model)
+        for actuator, sensor in pairs:
+            k = spec.sensors.index(sensor)
+            for _, step, change in responses(sim, base, steps, [spec.actuators.index(actuator)]):
+                key = f"{condition}:{actuator}+{step:g}:{sensor}"
+                fractions = [round(float(v), 2) for v in change[:round(0.25 / SAMPLE_S), k] / change[-1, k]]
+                traces[key] = {"settled_of_span": round(float(change[-1, k] / span[k]), 4), "fractions": fractions}
+                print(key, traces[key]["settled_of_span"], fractions)
+    print(json.dumps({"sample_s": SAMPLE_S, "traces": traces}))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--steps", type=float, nargs="+", default=[0.05, 0.2])
@@ -94,6 +110,9 @@ def main() -> None:
                         help="every finger's and the thumb tip's twist knots, N·m/rad")
     parser.add_argument("--twist-decay", type=float, default=integration.velocity_decay_twist_per_s,
                         help="the twist knots' velocity decay, 1/s")
+    parser.add_argument("--trace", nargs=2, action="append", metavar=("ACTUATOR", "SENSOR"),
+                        help="instead of the table: the sensor's change after each step of the actuator, every "
+                             f"{SAMPLE_S * 1000:.0f} ms for 0.25 s, as fractions of its settled change (repeatable)")
     args = parser.parse_args()
 
     hand = DEFAULT_HAND.with_soft_chains(twist_stiffness_nm_per_rad=args.twist_stiffness)
@@ -103,6 +122,9 @@ def main() -> None:
                                        link_angular_damping=args.angular_damping,
                                        velocity_decay_twist_per_s=args.twist_decay))
     names = spec.sensors
+    if args.trace:
+        trace(spec, args.conditions, args.steps, args.trace)
+        return
     t0 = time.perf_counter()
     worst, reversals, judged = 1.0, [], 0
     print(f"{'condition':<7} {'actuator':<18} {'step':>5}  {'sensors':>7}  {'min fraction':>12}  worst sensor"

@@ -14,6 +14,7 @@ These are not the skills: they show that the funnels have something to learn.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -169,7 +170,7 @@ def spun(m: CubeMotion) -> bool:
             and drift < SPIN_MAX_DRIFT_M and m.held)
 
 
-def _pinch_with(width_m: float, inclination_deg: float = 0.0, grasp_extra: dict[str, float] | None = None,
+def _grasped(width_m: float, inclination_deg: float = 0.0, grasp_extra: dict[str, float] | None = None,
                 cube_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0), grasp: str = "pinch") -> CubeScene:
     """The grasp for this width (`hand.scenes.grasp_actuation`), with `grasp_extra` inflated as it forms."""
     actuation = None if grasp_extra is None else {**grasp_actuation(grasp, width_m), **grasp_extra}
@@ -180,7 +181,7 @@ def _pinch_with(width_m: float, inclination_deg: float = 0.0, grasp_extra: dict[
 def try_couple(couple: Couple, width_m: float = 0.045, dwell_s: float = 1.0,
                inclination_deg: float = 0.0) -> list[tuple[dict[str, float], CubeMotion]]:
     """Apply each setting in turn from the couple's grasp (quasi-statically: settled `dwell_s`); the cube after each."""
-    scene = _pinch_with(width_m, inclination_deg, couple.grasp_extra, couple.cube_offset_m, couple.grasp)
+    scene = _grasped(width_m, inclination_deg, couple.grasp_extra, couple.cube_offset_m, couple.grasp)
     try:
         start, actuation = scene.cube_pose(), scene.actuation()
         path = []
@@ -202,7 +203,7 @@ def ramped_turn(width_m: float, offset_m: float, step: float, grasp_extra: dict[
     The same end actuation reached at different rates: if the cube's turn is a function of the
     actuation (what a funnel needs), the rate does not matter.
     """
-    scene = _pinch_with(width_m, grasp_extra=grasp_extra, cube_offset_m=(offset_m, 0.0, 0.0))
+    scene = _grasped(width_m, grasp_extra=grasp_extra, cube_offset_m=(offset_m, 0.0, 0.0))
     try:
         start, actuation = scene.cube_pose(), scene.actuation()
         _ramp(scene, actuation, SWING, swing, step)
@@ -213,6 +214,25 @@ def ramped_turn(width_m: float, offset_m: float, step: float, grasp_extra: dict[
 
 
 # --- what an ideal couple does: is the wall the hand's actuators, or the grasp itself? ---
+
+def couple_on_cube(scene: CubeScene) -> Callable[[float, float], None]:
+    """`apply(seconds, torque)`: step the scene that long with a pure torque about the palm normal on the cube.
+
+    The torque acts through the cube's centre (a body's external torque), so it turns the cube and
+    pushes it nowhere: the couple the notes say a turn about the centre needs. A dropped cube is an
+    outcome here, not a fault, so the scene is stepped, not advanced.
+    """
+    _, palm = scene.palm_pose_world()
+    body, normal = scene.objects[CUBE], palm.apply([0.0, 0.0, 1.0])
+
+    def apply(seconds: float, torque: float) -> None:
+        world_torque = list(normal * torque)
+        for _ in range(max(1, round(seconds / scene.dt_s))):
+            scene.client.applyExternalTorque(body, -1, world_torque, pb.WORLD_FRAME)
+            scene.step()
+
+    return apply
+
 
 def turned_and_kept(m: CubeMotion) -> bool:
     """Issue 15's spin, judged with nothing turning the cube any more: 90° ± 15°, tilt under 15°, held."""
@@ -249,18 +269,9 @@ def ideal_couple(torque_nm: float, width_m: float = 0.045, spec: HandSpec = DEFA
     """
     scene = CubeScene(CubeSceneConfig(grasp=grasp, cube_width_m=width_m, initial_actuation=initial_actuation), spec)
     try:
-        start, actuation = scene.cube_pose(), scene.actuation()
-        _, palm = scene.palm_pose_world()
-        body = scene.objects[CUBE]
-
-        scene.command(actuation)  # held throughout: no actuator moves
-
-        def apply(seconds: float, torque: float) -> None:
-            world_torque = list(palm.apply([0.0, 0.0, torque]))
-            for _ in range(max(1, round(seconds / scene.dt_s))):
-                scene.client.applyExternalTorque(body, -1, world_torque, pb.WORLD_FRAME)
-                scene.step()
-
+        start = scene.cube_pose()
+        scene.command(scene.actuation())  # held throughout: no actuator moves
+        apply = couple_on_cube(scene)
         peak, n_rise = 0.0, 10
         for k in range(1, n_rise + 1):
             apply(rise_s / n_rise, torque_nm * k / n_rise)
@@ -319,6 +330,7 @@ def prescribed_turn(targets_deg: tuple[float, ...] = (45.0, 90.0), width_m: floa
         _, palm = scene.palm_pose_world()
         body, normal = scene.objects[CUBE], palm.apply([0.0, 0.0, 1.0])
         scene.command(scene.actuation())  # held throughout: no actuator moves
+        apply = couple_on_cube(scene)
         mass = PLASTIC_DENSITY_KG_M3 * width_m**3
         damping = 2.0 * np.sqrt(TURN_SERVO_NM_PER_RAD * mass * width_m**2 / 6.0)  # critical, for a cube's inertia
         peak, at, yaw = 0.0, {}, 0.0
@@ -327,15 +339,13 @@ def prescribed_turn(targets_deg: tuple[float, ...] = (45.0, 90.0), width_m: floa
             for k in range(ramp + hold):
                 aim = yaw + (target - yaw) * min(1.0, (k + 1) / ramp)
                 rate = float(np.array(scene.client.getBaseVelocity(body)[1]) @ normal)
-                error = np.radians(aim - motion(scene, start).yaw_deg)
-                torque = float(np.clip(TURN_SERVO_NM_PER_RAD * error - damping * rate,
+                now_deg = turn_figures_deg(start.rotation, scene.cube_pose().rotation)[0]  # no contact query a step
+                torque = float(np.clip(TURN_SERVO_NM_PER_RAD * np.radians(aim - now_deg) - damping * rate,
                                        -TURN_SERVO_CAP_NM, TURN_SERVO_CAP_NM))
                 peak = max(peak, abs(torque))
-                scene.client.applyExternalTorque(body, -1, list(normal * torque), pb.WORLD_FRAME)
-                scene.step()
+                apply(scene.dt_s, torque)
             at[target], yaw = motion(scene, start), target
-        for _ in range(round(1.0 / scene.dt_s)):  # stepped, not advanced: a dropped cube is an outcome here
-            scene.step()
+        apply(1.0, 0.0)
         return PrescribedTurn(at, peak, motion(scene, start))
     finally:
         scene.close()

@@ -19,13 +19,10 @@ One JSON line each. Measured, not built: no funnel uses this grasp.
 
 from __future__ import annotations
 
-import argparse
-import json
-from concurrent.futures import ProcessPoolExecutor
+from cases import print_cases
 
-from hand.bullet import pb
-from hand.open_loop import SWING, Couple, CubeMotion, ideal_couple, motion, prescribed_turn, try_couple
-from hand.scenes import CUBE, INITIAL_GRASP, CubeScene, CubeSceneConfig
+from hand.open_loop import SWING, Couple, CubeMotion, couple_on_cube, ideal_couple, motion, prescribed_turn, try_couple
+from hand.scenes import INITIAL_GRASP, CubeScene, CubeSceneConfig
 
 CURLED = {**{f"{finger}.{chamber}": 1.0 for finger in ("index", "middle", "ring", "little")
              for chamber in ("proximal", "distal")}, "thumb.tip": 0.4}  # on top of the palm grasp
@@ -35,27 +32,24 @@ LET_GO = {"middle.proximal": 0.7, "middle.distal": 0.7, "ring.proximal": 0.7, "r
 
 
 def repeated_couple(torque_nm: float, times: int, let_go: dict[str, float]) -> list[tuple[str, CubeMotion]]:
-    """The couple raised and lowered `times` times, then once more with `let_go` set while it is on."""
+    """The couple raised and lowered `times` times, then once more with `let_go` set (1 s) while it is
+    on and the grasp's actuation back (1 s) before it is lowered."""
     scene = CubeScene(CubeSceneConfig(grasp="palm", initial_actuation={**INITIAL_GRASP, **CURLED}))
     try:
         start, actuation = scene.cube_pose(), scene.actuation()
-        _, palm = scene.palm_pose_world()
-        body, normal = scene.objects[CUBE], palm.apply([0.0, 0.0, 1.0])
         scene.command(actuation)
+        apply = couple_on_cube(scene)
 
-        def apply(seconds: float, torque: float) -> None:
-            for _ in range(max(1, round(seconds / scene.dt_s))):
-                scene.client.applyExternalTorque(body, -1, list(normal * torque), pb.WORLD_FRAME)
-                scene.step()
-
-        def couple(between: tuple[dict[str, float], ...] = ()) -> tuple[CubeMotion, CubeMotion]:
+        def couple(let_go: dict[str, float] | None = None) -> tuple[CubeMotion, CubeMotion]:
             for k in range(1, 11):
                 apply(0.2, torque_nm * k / 10)
-            for setting in between:
+            if let_go:
                 changed = actuation.copy()
-                for name, value in setting.items():
+                for name, value in let_go.items():
                     changed[scene.actuators.index(name)] = value
                 scene.command(changed)
+                apply(1.0, torque_nm)
+                scene.command(actuation)  # curled again
                 apply(1.0, torque_nm)
             on = motion(scene, start)
             for k in range(10):
@@ -67,8 +61,7 @@ def repeated_couple(torque_nm: float, times: int, let_go: dict[str, float]) -> l
         for n in range(times):
             on, off = couple()
             path += [(f"couple {n + 1} on", on), (f"couple {n + 1} off", off)]
-        curled_again = {name: float(actuation[scene.actuators.index(name)]) for name in let_go}
-        on, off = couple((let_go, curled_again))
+        on, off = couple(let_go)
         return [*path, ("let go, curled again, on", on), ("let go, curled again, off", off)]
     finally:
         scene.close()
@@ -91,13 +84,8 @@ def run(case: tuple[str, float]) -> dict[str, object]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--workers", type=int, default=2)
-    args = parser.parse_args()
     cases = [("repeated", 0.3), ("swing", 0.0), ("turn", 0.0), ("couple", 0.1), ("couple", 0.2), ("couple", 0.3)]
-    with ProcessPoolExecutor(args.workers) as pool:
-        for row in pool.map(run, cases):
-            print(json.dumps(row))
+    print_cases(run, cases, __doc__.splitlines()[0], width=False)
 
 
 if __name__ == "__main__":

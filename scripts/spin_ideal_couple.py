@@ -15,10 +15,9 @@ the index and little fingers (the grasp the spin's proposal asks for, roughly). 
 
 from __future__ import annotations
 
-import argparse
-import json
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
+
+from cases import print_cases
 
 from hand.open_loop import ideal_couple
 from hand.scenes import INITIAL_GRASP
@@ -66,13 +65,7 @@ def run(case: tuple[str, float, dict[str, object]], width_m: float) -> dict[str,
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--width", type=float, default=0.045, help="cube width, m")
-    parser.add_argument("--workers", type=int, default=2)
-    args = parser.parse_args()
-    with ProcessPoolExecutor(args.workers) as pool:
-        for row in pool.map(run, CASES, [args.width] * len(CASES)):
-            print(json.dumps(row))
+    print_cases(run, CASES, __doc__.splitlines()[0])
 
 
 if __name__ == "__main__":

@@ -15,9 +15,7 @@ One JSON line per case.
 
 from __future__ import annotations
 
-import argparse
-import json
-from concurrent.futures import ProcessPoolExecutor
+from cases import print_cases
 
 from hand.open_loop import prescribed_turn
 from hand.spec import DEFAULT_HAND, HandSpec
@@ -44,13 +42,7 @@ def run(case: tuple[str, float | None, float | None, str], width_m: float) -> di
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--width", type=float, default=0.045, help="cube width, m")
-    parser.add_argument("--workers", type=int, default=2)
-    args = parser.parse_args()
-    with ProcessPoolExecutor(args.workers) as pool:
-        for row in pool.map(run, CASES, [args.width] * len(CASES)):
-            print(json.dumps(row))
+    print_cases(run, CASES, __doc__.splitlines()[0])
 
 
 if __name__ == "__main__":
