@@ -4,9 +4,10 @@ Each path is found by a deterministic search and judged by the cube, never by a 
 - **shift**: from the pinch grasp, ramp the thumb's swing (0.03 a control period) until the cube
   has moved at least 1 cm along +x (towards the little finger) with its tilt and its turn under 15°
   and still held; then the found swing is replayed in a new scene and held for a second, and judged again.
-- **pass**: from the shifted cube, curl the little finger as the ring finger is curled in the
-  pinch, then deflate the ring finger (the paper's gait): the cube must end on the little finger,
-  off the ring finger, still held by the thumb, not dropped.
+- **pass**: from the shifted cube, fold the palm a little (the palm bellows at PASS_PALM, which
+  brings the little finger in towards the thumb, as on the RH3), curl the little finger as the ring
+  finger is curled in the pinch, then deflate the ring finger (the paper's gait): the cube must end
+  on the little finger, off the ring finger, still held by the thumb, not dropped.
 
 These are not the skills: they show that the funnels have something to learn.
 `python scripts/open_loop_paths.py` runs them for the paper's widths and prints one JSON line each.
@@ -19,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from funnels.plant import PlantFault
 from funnels.tree.rig import turn_figures_deg
 from hand.bullet import pb
 from hand.scenes import CUBE, PLASTIC_DENSITY_KG_M3, CubeScene, CubeSceneConfig, grasp_actuation
@@ -32,6 +34,10 @@ SHIFT_M = 0.01  # issue 14: at least 1 cm towards the little finger
 MAX_TILT_DEG = 15.0
 MAX_SHIFT_YAW_DEG = 15.0  # a shift translates: a cube turning over as it goes is not one (2.8 cm at swing 0.51: +54°)
 MAX_DROP_M = 0.01
+# Without the fold a 2.8-3.0 cm cube shifted 1 cm only just reaches the little finger's pad, and it tips
+# over as the ring finger lets go: 3 of the 15 narrow cases that `scripts/narrow_pinch.py` shifts pass
+# without it, 12 of 15 with it (all 9 at the raises from 12 to 18 mm). Wide cubes pass either way.
+PASS_PALM = 0.3
 
 
 @dataclass(frozen=True)
@@ -79,14 +85,22 @@ def _shifted(motion_: CubeMotion) -> bool:
             and motion_.held)
 
 
-def find_shift(width_m: float, inclination_deg: float = 0.0, max_swing: float = 0.6) -> float | None:
-    """The smallest swing (a multiple of the step) that shifts the cube 1 cm, or None."""
-    scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, palm_inclination_deg=inclination_deg))
+def find_shift(width_m: float, inclination_deg: float = 0.0, max_swing: float = 0.6,
+               cube_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> float | None:
+    """The smallest swing (a multiple of the step) that shifts the cube 1 cm, or None.
+
+    `cube_offset_m` moves the cube's start from where the operator pinches it (to measure that choice).
+    """
+    scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, palm_inclination_deg=inclination_deg,
+                                      cube_offset_m=cube_offset_m))
     try:
         start, actuation = scene.cube_pose(), scene.actuation()  # the grasp's
         i = scene.actuators.index(SWING)
         while actuation[i] + SWING_STEP <= max_swing + 1e-9:
-            _ramp(scene, actuation, SWING, actuation[i] + SWING_STEP, SWING_STEP)
+            try:
+                _ramp(scene, actuation, SWING, actuation[i] + SWING_STEP, SWING_STEP)
+            except PlantFault:  # dropped before it shifted
+                return None
             now = motion(scene, start)
             if _shifted(now):
                 return round(float(actuation[i]), 4)
@@ -97,10 +111,12 @@ def find_shift(width_m: float, inclination_deg: float = 0.0, max_swing: float = 
         scene.close()
 
 
-def replay_shift_and_pass(width_m: float, swing: float, inclination_deg: float = 0.0,
-                          hold_s: float = 1.0) -> dict[str, object]:
+def replay_shift_and_pass(width_m: float, swing: float, inclination_deg: float = 0.0, hold_s: float = 1.0,
+                          cube_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0),
+                          pass_palm: float = PASS_PALM) -> dict[str, object]:
     """The found swing from a new grasp, held; then the pass to the little finger. Judged by the cube."""
-    scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, palm_inclination_deg=inclination_deg))
+    scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, palm_inclination_deg=inclination_deg,
+                                      cube_offset_m=cube_offset_m))
     try:
         start, actuation = scene.cube_pose(), scene.actuation()  # the grasp's
         _ramp(scene, actuation, SWING, swing, SWING_STEP)
@@ -108,11 +124,16 @@ def replay_shift_and_pass(width_m: float, swing: float, inclination_deg: float =
         shift = motion(scene, start)
         out: dict[str, object] = {"shift": {**shift.as_dict(), "succeeded": _shifted(shift)}}
         ring = {n: float(actuation[scene.actuators.index(n)]) for n in ("ring.proximal", "ring.distal")}
-        _ramp(scene, actuation, "little.proximal", ring["ring.proximal"], 0.1)  # curled as the ring finger is
-        _ramp(scene, actuation, "little.distal", ring["ring.distal"], 0.1)
-        _ramp(scene, actuation, "ring.distal", 0.0, 0.1)  # the gait: deflate both ring chambers
-        _ramp(scene, actuation, "ring.proximal", 0.0, 0.1)
-        scene.advance(2.0)
+        try:
+            _ramp(scene, actuation, "palm", pass_palm, 0.1)
+            _ramp(scene, actuation, "little.proximal", ring["ring.proximal"], 0.1)  # curled as the ring finger is
+            _ramp(scene, actuation, "little.distal", ring["ring.distal"], 0.1)
+            _ramp(scene, actuation, "ring.distal", 0.0, 0.1)  # the gait: deflate both ring chambers
+            _ramp(scene, actuation, "ring.proximal", 0.0, 0.1)
+            scene.advance(2.0)
+        except PlantFault as fault:  # dropped: an outcome of the pass, not an error of the search
+            out["pass"] = {"succeeded": False, "lost": str(fault)}
+            return out
         passed = motion(scene, start)
         on_little = "little" in passed.contacts_n and "ring" not in passed.contacts_n
         out["pass"] = {**passed.as_dict(), "succeeded": on_little and passed.held and passed.tilt_deg < MAX_TILT_DEG}

@@ -1,4 +1,4 @@
-"""What the spin scripts share: run a list of cases on a pool of workers and print one JSON line each."""
+"""What the open-loop scripts share: run a list of cases on a pool of workers and print one JSON line each."""
 
 from __future__ import annotations
 

@@ -302,9 +302,10 @@ def test_free_motion_lanes_follow_the_kinematic_tree_and_sampling_them_at_once_i
         assert moved.max() > 0.1  # the group really moved its sensors
 
 
-@pytest.mark.parametrize("width_m", [0.045, 0.06])
+@pytest.mark.parametrize("width_m", [0.028, 0.03, 0.045, 0.06])
 def test_an_open_loop_swing_shifts_the_pinched_cube_a_centimetre_and_the_gait_passes_it_to_the_little_finger(width_m):
-    """Issue 14, item 5 (b) and (c): the plant can do what the shift and gait funnels must learn."""
+    """Issue 14, item 5 (b)-(d): the plant can do what the shift and gait funnels must learn, at the paper's
+    narrowest and widest cubes too (a narrow cube is pinched by the ring pad alone, 15 mm higher)."""
     from hand.open_loop import find_shift, replay_shift_and_pass
 
     swing = find_shift(width_m)

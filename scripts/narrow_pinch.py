@@ -1,0 +1,44 @@
+"""Why a narrow cube is pinched 12 mm higher and the pass folds the palm (issue 14, item 5 (d)).
+
+For cubes of 2.8, 2.9 and 3.0 cm (the narrow pinch: the thumb against the ring pad alone), it raises
+the cube's start by 0 to 18 mm and, for each raise, runs `hand.open_loop`'s search and replay: the
+smallest swing that shifts the cube 1 cm along +x under 15° of tilt and turn, then the pass to the
+little finger with the palm bellows at 0 (no fold) and at `PASS_PALM`. Judged by the cube. One JSON
+line per case; deterministic.
+
+    python scripts/narrow_pinch.py [--workers 2]
+"""
+
+from __future__ import annotations
+
+from cases import print_cases
+
+from hand.open_loop import PASS_PALM, find_shift, replay_shift_and_pass
+from hand.scenes import NARROW_PINCH_RAISE_M
+
+WIDTHS_M = (0.028, 0.029, 0.030)
+RAISES_M = (0.0, 0.006, 0.010, 0.012, 0.015, 0.018)
+
+
+def run(case: tuple[float, float]) -> dict[str, object]:
+    width, raise_m = case
+    offset = (0.0, 0.0, raise_m - NARROW_PINCH_RAISE_M)  # from where the operator now pinches it
+    row: dict[str, object] = {"width_m": width, "raise_mm": round(raise_m * 1000, 1)}
+    swing = find_shift(width, cube_offset_m=offset)
+    row["swing"] = swing
+    if swing is None:
+        return {**row, "shift": {"succeeded": False}}
+    for palm in (0.0, PASS_PALM):
+        result = replay_shift_and_pass(width, swing, cube_offset_m=offset, pass_palm=palm)
+        row["shift"] = result["shift"]
+        row[f"pass_palm_{palm:g}"] = result["pass"]
+    return row
+
+
+def main() -> None:
+    cases = [(w, r) for w in WIDTHS_M for r in RAISES_M]
+    print_cases(run, cases, __doc__.splitlines()[0], width=False)
+
+
+if __name__ == "__main__":
+    main()
