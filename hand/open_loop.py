@@ -181,6 +181,13 @@ COUPLES: dict[str, Couple] = {
                                                              *SWING_RAMP]),
     "abduction bellows alone": Couple([{"abduction.1": 1.0}, {"abduction.1": 0.0, "abduction.2": 1.0},
                                        {"abduction.2": 0.0, "abduction.3": 1.0}]),
+    # issue 14's other hint: the two fingers flexing by different amounts. The middle finger's column
+    # leans in (towards -y) at the cube's -x side while the ring finger's leans out at its +x side.
+    "middle and ring flexed differently (middle +0.1, ring -0.5)": Couple(
+        [{"middle.proximal": round(0.9 + 0.02 * k, 3), "ring.proximal": round(0.9 - 0.1 * k, 3)} for k in range(1, 6)]),
+    "the same, with the swing to 0.3": Couple(
+        [{"middle.proximal": round(0.9 + 0.02 * k, 3), "ring.proximal": round(0.9 - 0.1 * k, 3),
+          SWING: round(0.06 * k, 3)} for k in range(1, 6)]),
 }
 
 
@@ -229,6 +236,41 @@ def ramped_turn(width_m: float, offset_m: float, step: float, grasp_extra: dict[
         start, actuation = scene.cube_pose(), scene.actuation()
         _ramp(scene, actuation, SWING, swing, step)
         scene.advance(hold_s)
+        return motion(scene, start)
+    finally:
+        scene.close()
+
+
+SNAP_GRASP_EXTRA = {"little.proximal": 1.0, "little.distal": 0.3}  # the rate test's: the little finger curled hard
+SNAP_OFFSET_M = 0.014  # where the rate test's turn does not depend on the rate
+SNAP_SWING = 0.4
+SNAP_FINISH = {"little.distal": 0.7, "thumb.tip": 0.2}  # the little finger presses the far corner on, the thumb gives
+
+
+def snap_turn(width_m: float = 0.045, offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0),
+              yaw_deg: float = 0.0) -> CubeMotion:
+    """The best open-loop turn found on hand v2.3 (session 11), from a start moved by `offset_m` and `yaw_deg`.
+
+    From the pinch with the little finger curled hard and the cube SNAP_OFFSET_M towards it, the swing
+    rises to SNAP_SWING by 0.05 a control period: the cube snaps over the diagonal between 0.25 and
+    0.35. Then the little finger curls on and the thumb tip gives (SNAP_FINISH), held 1.5 s. Judged by
+    the cube; a dropped cube is an outcome (held False), not an error.
+    """
+    start_offset = (SNAP_OFFSET_M + offset_m[0], offset_m[1], offset_m[2])
+    scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, cube_yaw_deg=yaw_deg,
+                                      initial_actuation={**grasp_actuation("pinch", width_m), **SNAP_GRASP_EXTRA},
+                                      cube_offset_m=start_offset))
+    try:
+        start, actuation = scene.cube_pose(), scene.actuation()
+        try:
+            _ramp(scene, actuation, SWING, SNAP_SWING, 0.05)
+            scene.advance(0.6)
+            for name, value in SNAP_FINISH.items():
+                actuation[scene.actuators.index(name)] = value
+            scene.command(actuation)
+            scene.advance(1.5)
+        except PlantFault:
+            pass  # dropped: motion() below says so (held False)
         return motion(scene, start)
     finally:
         scene.close()
@@ -335,7 +377,8 @@ class PrescribedTurn:
 
 def prescribed_turn(targets_deg: tuple[float, ...] = (45.0, 90.0), width_m: float = 0.045,
                     spec: HandSpec = DEFAULT_HAND, grasp: str = "pinch", turn_s: float = 2.0,
-                    hold_s: float = 0.5, initial_actuation: dict[str, float] | None = None) -> PrescribedTurn:
+                    hold_s: float = 0.5, initial_actuation: dict[str, float] | None = None,
+                    cube_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> PrescribedTurn:
     """Turn the grasped cube about the palm normal by a stiff yaw servo; leave its other axes to the grasp.
 
     `ideal_couple` asks how far a given torque turns the cube. This asks the converse: if the cube's
@@ -343,9 +386,11 @@ def prescribed_turn(targets_deg: tuple[float, ...] = (45.0, 90.0), width_m: floa
     with its tilt and centre, and does the grasp still hold it? The servo applies a torque about the
     palm normal through the cube's centre only, capped at TURN_SERVO_CAP_NM, and critically damped for
     the cube's own inertia. No actuator moves. A grasp in which a spin can be learnt must let the
-    cube be turned this way to 90° and stay flat and held. `initial_actuation` forms another grasp.
+    cube be turned this way to 90° and stay flat and held. `initial_actuation` forms another grasp,
+    `cube_offset_m` starts the cube elsewhere in it.
     """
-    scene = CubeScene(CubeSceneConfig(grasp=grasp, cube_width_m=width_m, initial_actuation=initial_actuation), spec)
+    scene = CubeScene(CubeSceneConfig(grasp=grasp, cube_width_m=width_m, initial_actuation=initial_actuation,
+                                      cube_offset_m=cube_offset_m), spec)
     try:
         start = scene.cube_pose()
         _, palm = scene.palm_pose_world()

@@ -6,7 +6,11 @@ the palm normal, its tilt, how far its centre moved and what holds it. A table p
 JSON line per plan with its largest turn and whether any point met item 5 (a). Then the rate test:
 the little finger curled hard (1.0, 0.3) in the pinch, the cube 12, 14 or 16 mm towards it, and the
 swing ramped to 0.7 by 0.02, 0.05 or 0.1 a control period and held 1 s. A turn that a funnel could
-learn would not depend on the rate. Deterministic.
+learn would not depend on the rate. Last, the best turn found from there (`hand.open_loop.snap_turn`:
+the swing to 0.4, then the little finger curled on and the thumb tip let give) from the nominal start,
+from 10 seeded starts moved ±3 mm and turned ±5° (as `funnels experiment robustness` perturbs them),
+and at 4.0 and 5.5 cm, judged as issue 15 judges a spin (90° ± 15°, tilt under 15°, held).
+Deterministic.
 
     python scripts/spin_couples.py [--width 0.045] [--dwell 1.0]
 """
@@ -16,7 +20,9 @@ from __future__ import annotations
 import argparse
 import json
 
-from hand.open_loop import COUPLES, ramped_turn, spun, try_couple
+import numpy as np
+
+from hand.open_loop import COUPLES, ramped_turn, snap_turn, spun, try_couple, turned_and_kept
 
 
 def main() -> None:
@@ -47,10 +53,24 @@ def main() -> None:
             turns.append(m.yaw_deg)
             cells.append(f"{m.yaw_deg:+.0f}/{m.tilt_deg:.0f}/{m.dx_m * 1000:+.0f}{'' if m.held else '!'}")
         print(f"  {f'{offset * 1000:.0f} mm':12s}" + "".join(f"{c:>20s}" for c in cells))
+    print("\nthe best snap (hand.open_loop.snap_turn) from perturbed starts")
+    rng = np.random.default_rng(0)
+    starts = [("nominal", 0.045, (0.0, 0.0, 0.0), 0.0)]
+    for seed in range(10):
+        dx, dy, yaw = rng.uniform(-0.003, 0.003), rng.uniform(-0.003, 0.003), rng.uniform(-5.0, 5.0)
+        starts.append((f"seed {seed}: {dx * 1000:+.1f}, {dy * 1000:+.1f} mm, {yaw:+.1f}°", 0.045, (dx, dy, 0.0), yaw))
+    starts += [("4.0 cm", 0.040, (0.0, 0.0, 0.0), 0.0), ("5.5 cm", 0.055, (0.0, 0.0, 0.0), 0.0)]
+    spins = {}
+    for label, width, offset, yaw in starts:
+        m = snap_turn(width, offset, yaw)
+        spins[label] = turned_and_kept(m)
+        print(f"  {label:32s} turn {m.yaw_deg:+6.1f}°  tilt {m.tilt_deg:5.1f}°  dx {m.dx_m * 1000:+5.1f}  "
+              f"dy {m.dy_m * 1000:+5.1f} mm  {'spun' if spins[label] else '-'}")
     print()
     for row in summary:
         print(json.dumps(row))
     print(json.dumps({"rate_test_turn_deg": [round(t, 1) for t in turns]}))
+    print(json.dumps({"snap_spun": sum(spins.values()), "snap_starts": len(spins)}))
 
 
 if __name__ == "__main__":
