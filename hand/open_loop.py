@@ -16,7 +16,7 @@ These are not the skills: they show that the funnels have something to learn.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -69,6 +69,35 @@ def motion(scene: CubeScene, start: Pose) -> CubeMotion:
     end = scene.cube_pose()
     dx, dy, dz = (float(v) for v in end.position_m - start.position_m)
     return CubeMotion(dx, dy, dz, *turn_figures_deg(start.rotation, end.rotation), scene.contacts(CUBE))
+
+
+def grip(scene: CubeScene) -> dict[str, dict[str, object]]:
+    """How each finger group holds the cube, in the palm frame: its normal force, where it pushes
+    (force-weighted, from the cube's centre) and the friction it applies to the cube.
+
+    A contact below the centre whose friction pushes up, and one above it whose friction pulls down,
+    tip the cube: this is how the prescribed turn's tilt is read contact by contact.
+    """
+    client, body = scene.client, scene.objects[CUBE]
+    _, palm = scene.palm_pose_world()
+    centre = np.array(client.getBasePositionAndOrientation(body)[0])
+    sums: dict[str, list[np.ndarray]] = {}
+    for point in client.getContactPoints(bodyA=body, bodyB=scene.hand):
+        normal_n = point[9]
+        friction = point[10] * np.array(point[11]) + point[12] * np.array(point[13])  # on the cube (body A)
+        at = np.array(point[5]) - centre
+        group = scene.link_group[point[4]]
+        total = sums.setdefault(group, [np.zeros(1), np.zeros(3), np.zeros(3)])
+        total[0] += normal_n
+        total[1] += normal_n * at
+        total[2] += friction
+    out = {}
+    for group, (normal_n, moment, friction) in sorted(sums.items()):
+        at = moment / normal_n[0] if normal_n[0] > 0 else moment
+        out[group] = {"n": round(float(normal_n[0]), 2),
+                      "at_mm": [round(float(v) * 1000, 1) for v in palm.inv().apply(at)],
+                      "friction_n": [round(float(v), 2) for v in palm.inv().apply(friction)]}
+    return out
 
 
 def _ramp(scene: CubeScene, actuation: np.ndarray, name: str, target: float, step: float) -> None:
@@ -363,9 +392,10 @@ class PrescribedTurn:
     at: dict[float, CubeMotion]  # target yaw (deg) → the cube, servo still on
     peak_torque_nm: float  # the most the servo had to apply: what the grasp resisted
     released: CubeMotion  # a second after the servo let go at the last target
+    grips: dict[float, dict[str, dict[str, object]]] = field(default_factory=dict)  # target → `grip` there
 
     def as_dict(self) -> dict[str, object]:
-        return {"at": {f"{t:g}": m.as_dict() for t, m in self.at.items()},
+        return {"at": {f"{t:g}": {**m.as_dict(), "grip": self.grips.get(t, {})} for t, m in self.at.items()},
                 "peak_torque_nm": round(self.peak_torque_nm, 3), "released": self.released.as_dict(),
                 "spun_and_kept": self.spun_and_kept}
 
@@ -399,7 +429,7 @@ def prescribed_turn(targets_deg: tuple[float, ...] = (45.0, 90.0), width_m: floa
         apply = couple_on_cube(scene)
         mass = PLASTIC_DENSITY_KG_M3 * width_m**3
         damping = 2.0 * np.sqrt(TURN_SERVO_NM_PER_RAD * mass * width_m**2 / 6.0)  # critical, for a cube's inertia
-        peak, at, yaw = 0.0, {}, 0.0
+        peak, at, grips, yaw = 0.0, {}, {}, 0.0
         for target in targets_deg:
             ramp, hold = round(turn_s / scene.dt_s), round(hold_s / scene.dt_s)
             for k in range(ramp + hold):
@@ -410,8 +440,8 @@ def prescribed_turn(targets_deg: tuple[float, ...] = (45.0, 90.0), width_m: floa
                                        -TURN_SERVO_CAP_NM, TURN_SERVO_CAP_NM))
                 peak = max(peak, abs(torque))
                 apply(scene.dt_s, torque)
-            at[target], yaw = motion(scene, start), target
+            at[target], grips[target], yaw = motion(scene, start), grip(scene), target
         apply(1.0, 0.0)
-        return PrescribedTurn(at, peak, motion(scene, start))
+        return PrescribedTurn(at, peak, motion(scene, start), grips)
     finally:
         scene.close()

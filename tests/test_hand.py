@@ -363,6 +363,12 @@ def test_a_turn_imposed_on_the_pinched_cube_tips_it_through_the_twist_knots_and_
     turn = prescribed_turn()
     assert turn.at[45.0].held and abs(turn.at[45.0].yaw_deg - 45.0) < 5.0, turn  # the servo did turn it
     assert turn.at[45.0].tilt_deg > 10.0 and turn.at[90.0].tilt_deg > 15.0, turn
+    # contact by contact: the middle pad, above the cube's centre, drags its side down by more than the
+    # cube weighs, sliding at its friction limit (combined 3.6) while it presses with a third of that
+    middle = turn.grips[45.0]["middle"]
+    weight_n = 660.0 * 0.045**3 * 9.81
+    assert middle["at_mm"][2] > 10.0 and middle["friction_n"][2] < -weight_n, middle
+    assert abs(middle["friction_n"][2]) > 2.0 * middle["n"], middle
     assert not turn.spun_and_kept, turn
     from hand.spec import DEFAULT_HAND
 
