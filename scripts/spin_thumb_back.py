@@ -1,0 +1,76 @@
+"""A hand change measured before it is made: the thumb's base 18 mm nearer the wrist, the cube on the open palm.
+
+Why: a 4.5 cm cube turning about the palm normal sweeps a 6.4 cm circle, and on this hand the palm
+between the thumb (its base at y = -12 mm) and the finger roots (y = +50 mm) is shorter than that,
+so a cube turned on the palm climbs the curled fingers (`scripts/spin_enclosed_palm.py`). In a copy
+of the hand with the thumb mounted at y = -30 mm (`THUMB_BACK`), the cube is set on the palm at
+y = +14 mm, clear of both, and the thumb tip curls over it. Two questions, judged by the cube:
+
+- **a prescribed turn** (`hand.open_loop.prescribed_turn`): does the grasp let it be turned to 90°
+  flat, and keep it there once let go? With the thumb tip at 0.6 and at 0.9, the flex at 0.
+- **which actuator turns it**: each of the thumb's swing and roll, both together, and the index,
+  middle and ring fingers curling, ramped to 1.0 in five settings held 1 s each (`try_couple`).
+
+One JSON line per case. Measured, not adopted: every grasp and figure of the hand would change.
+
+    python scripts/spin_thumb_back.py [--workers 2]
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from cases import print_cases
+
+from hand.open_loop import motion, prescribed_turn
+from hand.scenes import CubeScene, CubeSceneConfig, cube_start_position
+from hand.spec import DEFAULT_HAND
+
+THUMB_BACK = replace(DEFAULT_HAND, thumb=replace(DEFAULT_HAND.thumb, mount_xyz=(-0.004, -0.030, 0.0)))
+CUBE_Y_M = 0.014  # the 6.4 cm sweep clears the thumb's column and the finger roots
+OFFSET_M = (0.0, CUBE_Y_M - float(cube_start_position(0.045, "palm")[1]), 0.0)
+
+
+def ramp(*names: str) -> list[dict[str, float]]:
+    return [{name: round(0.2 * k, 1) for name in names} for k in range(1, 6)]
+
+
+PLANS = {
+    "the swing": ramp("thumb.scaffold.2"),
+    "the roll": ramp("thumb.scaffold.3"),
+    "swing and roll together": ramp("thumb.scaffold.2", "thumb.scaffold.3"),
+    "the index finger curls": ramp("index.proximal", "index.distal"),
+    "the middle finger curls": ramp("middle.proximal", "middle.distal"),
+    "the ring finger curls": ramp("ring.proximal", "ring.distal"),
+}
+
+
+def run(case: tuple[str, float | str]) -> dict[str, object]:
+    kind, value = case
+    if kind == "turn":
+        grasp = {"thumb.tip": float(value), "thumb.scaffold.1": 0.0}
+        outcome = prescribed_turn(spec=THUMB_BACK, grasp="palm", initial_actuation=grasp, cube_offset_m=OFFSET_M)
+        return {"case": f"prescribed turn, thumb tip {value}", **outcome.as_dict()}
+    grasp = {"thumb.tip": 0.9, "thumb.scaffold.1": 0.0}
+    scene = CubeScene(CubeSceneConfig(grasp="palm", initial_actuation=grasp, cube_offset_m=OFFSET_M), THUMB_BACK)
+    try:
+        start, actuation = scene.cube_pose(), scene.actuation()
+        path = []
+        for setting in PLANS[str(value)]:
+            for name, v in setting.items():
+                actuation[scene.actuators.index(name)] = v
+            scene.command(actuation)
+            scene.advance(1.0)
+            path.append({**setting, **motion(scene, start).as_dict()})
+        return {"case": str(value), "path": path}
+    finally:
+        scene.close()
+
+
+def main() -> None:
+    cases: list[tuple[str, float | str]] = [("turn", 0.6), ("turn", 0.9), *(("plan", p) for p in PLANS)]
+    print_cases(run, cases, __doc__.splitlines()[0], width=False)
+
+
+if __name__ == "__main__":
+    main()
