@@ -7,7 +7,9 @@ of the hand with the thumb mounted at y = -30 mm (`THUMB_BACK`), the cube is set
 y = +14 mm, clear of both, and the thumb tip curls over it. Two questions, judged by the cube:
 
 - **a prescribed turn** (`hand.open_loop.prescribed_turn`): does the grasp let it be turned to 90°
-  flat, and keep it there once let go? With the thumb tip at 0.6 and at 0.9, the flex at 0.
+  flat, and keep it there once let go? With the thumb tip at 0.6 and at 0.9, the flex at 0; and, to
+  compare, the hand as it is with the fingers flat and the cube at y = +30 mm (`CUBE_Y_HERE_M`, as far
+  from the thumb as the palm allows; flat fingers lie flush with the palm, so the sweep passes over them).
 - **which actuator turns it**: each of the thumb's swing and roll, both together, and the index,
   middle and ring fingers curling, ramped to 1.0 in five settings held 1 s each (`try_couple`).
 
@@ -29,6 +31,8 @@ from hand.spec import DEFAULT_HAND
 THUMB_BACK = replace(DEFAULT_HAND, thumb=replace(DEFAULT_HAND.thumb, mount_xyz=(-0.004, -0.030, 0.0)))
 CUBE_Y_M = 0.014  # the 6.4 cm sweep clears the thumb's column and the finger roots
 OFFSET_M = (0.0, CUBE_Y_M - float(cube_start_position(0.045, "palm")[1]), 0.0)
+CUBE_Y_HERE_M = 0.030
+OFFSET_HERE_M = (0.0, CUBE_Y_HERE_M - float(cube_start_position(0.045, "palm")[1]), 0.0)
 
 
 def ramp(*names: str) -> list[dict[str, float]]:
@@ -47,6 +51,10 @@ PLANS = {
 
 def run(case: tuple[str, float | str]) -> dict[str, object]:
     kind, value = case
+    if kind == "turn here":
+        grasp = {"thumb.tip": float(value), "thumb.scaffold.1": 0.0}
+        outcome = prescribed_turn(grasp="palm", initial_actuation=grasp, cube_offset_m=OFFSET_HERE_M)
+        return {"case": f"the hand as it is, prescribed turn, thumb tip {value}", **outcome.as_dict()}
     if kind == "turn":
         grasp = {"thumb.tip": float(value), "thumb.scaffold.1": 0.0}
         outcome = prescribed_turn(spec=THUMB_BACK, grasp="palm", initial_actuation=grasp, cube_offset_m=OFFSET_M)
@@ -68,7 +76,8 @@ def run(case: tuple[str, float | str]) -> dict[str, object]:
 
 
 def main() -> None:
-    cases: list[tuple[str, float | str]] = [("turn", 0.6), ("turn", 0.9), *(("plan", p) for p in PLANS)]
+    cases: list[tuple[str, float | str]] = [("turn", 0.6), ("turn", 0.9), ("turn here", 0.9),
+                                            *(("plan", p) for p in PLANS)]
     print_cases(run, cases, __doc__.splitlines()[0], width=False)
 
 
