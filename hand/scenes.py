@@ -48,13 +48,15 @@ NARROW_PINCH_M = 2 * (0.0135 + 0.002)
 # on v2.2 the cube's weight at 270° brought it onto the middle pad with 0.05-0.18 N), and the ring
 # finger, whose strains are the shift's target, holds the cube as it does in the wide pinch.
 NARROW_PINCH: dict[str, float] = {**PINCH_GRASP, "middle.proximal": 0.50}
-# And 15 mm higher than a wide cube (session 11). At the wide cube's height the ring pad meets a 2.8 cm
+# And 12 mm higher than a wide cube (session 11). At the wide cube's height the ring pad meets a 2.8 cm
 # cube 0.5 mm inside its +x edge and the thumb's push tips it about 1.8° per millimetre of shift: no swing
-# shifted it 1 cm under 15° of tilt (best +7.8 mm at 14°). Raised 15 mm, the ring pad meets it 3.2 mm
-# inside that edge, and the swing shifts 2.8-3.0 cm cubes 1 cm with 9-12° of tilt; with the palm folded
+# shifted it 1 cm under 15° of tilt (best +7.8 mm at 14°). Raised, the pad meets it further inside that
+# edge, and from 10 mm up the swing shifts 2.8-3.0 cm cubes 1 cm with 9-12° of tilt; with the palm folded
 # for the pass, every raise from 12 to 18 mm also passes them to the little finger (`python
-# scripts/narrow_pinch.py`, docs/hand.md "Narrow cubes"). 15 mm is the middle of that range.
-NARROW_PINCH_RAISE_M = 0.015
+# scripts/narrow_pinch.py`, docs/hand.md "Narrow cubes"). But from 15 mm up the pinch no longer holds
+# every narrow cube at every inclination (2.9 cm at 210° is lost, 2.95 cm at 333° drifts 13 mm in 10 s);
+# at 12 mm 172 of 172 such holds drift under 3 mm. So 12 mm: the lowest raise at which both hold.
+NARROW_PINCH_RAISE_M = 0.012
 
 
 def grasp_actuation(grasp: str, width_m: float) -> dict[str, float]:

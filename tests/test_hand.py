@@ -305,7 +305,7 @@ def test_free_motion_lanes_follow_the_kinematic_tree_and_sampling_them_at_once_i
 @pytest.mark.parametrize("width_m", [0.028, 0.03, 0.045, 0.06])
 def test_an_open_loop_swing_shifts_the_pinched_cube_a_centimetre_and_the_gait_passes_it_to_the_little_finger(width_m):
     """Issue 14, item 5 (b)-(d): the plant can do what the shift and gait funnels must learn, at the paper's
-    narrowest and widest cubes too (a narrow cube is pinched by the ring pad alone, 15 mm higher)."""
+    narrowest and widest cubes too (a narrow cube is pinched by the ring pad alone, 12 mm higher)."""
     from hand.open_loop import find_shift, replay_shift_and_pass
 
     swing = find_shift(width_m)
