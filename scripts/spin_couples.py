@@ -1,12 +1,12 @@
 """Issue 14, item 5 (a): does any couple of this hand turn the pinched cube 90° about the palm normal?
 
-Each plan of `hand.open_loop.COUPLES` is applied from the pinch grasp one setting at a time, each
+Each plan of `hand.spin_probes.COUPLES` is applied from the pinch grasp one setting at a time, each
 settled for a second (quasi-static), and the cube is measured after every setting: its turn about
 the palm normal, its tilt, how far its centre moved and what holds it. A table per plan, then one
 JSON line per plan with its largest turn and whether any point met item 5 (a). Then the rate test:
 the little finger curled hard (1.0, 0.3) in the pinch, the cube 12, 14 or 16 mm towards it, and the
 swing ramped to 0.7 by 0.02, 0.05 or 0.1 a control period and held 1 s. A turn that a funnel could
-learn would not depend on the rate. Last, the best turn found from there (`hand.open_loop.snap_turn`:
+learn would not depend on the rate. Last, the best turn found from there (`hand.spin_probes.snap_turn`:
 the swing to 0.4, then the little finger curled on and the thumb tip let give) from the nominal start,
 from 10 seeded starts moved ±3 mm and turned ±5° (as `funnels experiment robustness` perturbs them),
 and at 4.0 and 5.5 cm, judged as issue 15 judges a spin (90° ± 15°, tilt under 15°, held).
@@ -22,7 +22,7 @@ import json
 
 import numpy as np
 
-from hand.open_loop import COUPLES, ramped_turn, snap_turn, spun, try_couple, turned_and_kept
+from hand.spin_probes import COUPLES, ramped_turn, snap_turn, spun, try_couple, turned_and_kept
 
 
 def main() -> None:
@@ -53,7 +53,7 @@ def main() -> None:
             turns.append(m.yaw_deg)
             cells.append(f"{m.yaw_deg:+.0f}/{m.tilt_deg:.0f}/{m.dx_m * 1000:+.0f}{'' if m.held else '!'}")
         print(f"  {f'{offset * 1000:.0f} mm':12s}" + "".join(f"{c:>20s}" for c in cells))
-    print("\nthe best snap (hand.open_loop.snap_turn) from perturbed starts")
+    print("\nthe best snap (hand.spin_probes.snap_turn) from perturbed starts")
     rng = np.random.default_rng(0)
     starts = [("nominal", 0.045, (0.0, 0.0, 0.0), 0.0)]
     for seed in range(10):

@@ -21,8 +21,9 @@ from __future__ import annotations
 
 from cases import print_cases
 
-from hand.open_loop import SWING, Couple, CubeMotion, couple_on_cube, ideal_couple, motion, prescribed_turn, try_couple
+from hand.open_loop import SWING, CubeMotion, motion
 from hand.scenes import INITIAL_GRASP, CubeScene, CubeSceneConfig
+from hand.spin_probes import Couple, couple_on_cube, ideal_couple, prescribed_turn, try_couple
 
 CURLED = {**{f"{finger}.{chamber}": 1.0 for finger in ("index", "middle", "ring", "little")
              for chamber in ("proximal", "distal")}, "thumb.tip": 0.4}  # on top of the palm grasp

@@ -2,7 +2,7 @@
 
 No actuator moves. A pure torque about the palm normal, through the cube's centre, is ramped up
 over 3 s on the grasped cube, held 0.6 s, ramped down over 1 s, and the cube is measured a second
-later (`hand.open_loop.ideal_couple`). That is the couple the notes say a turn about the centre
+later (`hand.spin_probes.ideal_couple`). That is the couple the notes say a turn about the centre
 needs, with none of the push that makes the thumb's turns pivots. If even it cannot leave the cube
 turned 90°, no actuator of this grasp can, and the change needed is in the grasp or the hand.
 
@@ -19,9 +19,9 @@ from dataclasses import replace
 
 from cases import print_cases
 
-from hand.open_loop import ideal_couple
 from hand.scenes import INITIAL_GRASP
 from hand.spec import DEFAULT_HAND, HandSpec
+from hand.spin_probes import ideal_couple
 
 
 def variant(pad_m: float = 0.0, finger_friction: float | None = None, twist: float | None = None) -> HandSpec:

@@ -1,7 +1,7 @@
 """Issue 15's spin: if the cube's yaw is imposed, what does the pinch do with the rest of its pose?
 
 `scripts/spin_ideal_couple.py` applies a torque and asks how far the cube turns. This script
-imposes the turn instead (`hand.open_loop.prescribed_turn`): a stiff servo on the cube's yaw about
+imposes the turn instead (`hand.spin_probes.prescribed_turn`): a stiff servo on the cube's yaw about
 the palm normal ramps it to 45° and then to 90°, with no actuator moving, and the contacts decide
 its tilt and centre. It separates what the grasp allows from what any actuator could produce.
 
@@ -17,8 +17,8 @@ from __future__ import annotations
 
 from cases import print_cases
 
-from hand.open_loop import prescribed_turn
 from hand.spec import DEFAULT_HAND, HandSpec
+from hand.spin_probes import prescribed_turn
 
 CASES: list[tuple[str, float | None, float | None, str]] = [  # (label, twist, lateral N·m/rad, grasp)
     ("the hand (twist 0.12, lateral 0.30), pinch", None, None, "pinch"),

@@ -6,7 +6,7 @@ so a cube turned on the palm climbs the curled fingers (`scripts/spin_enclosed_p
 of the hand with the thumb mounted at y = -30 mm (`THUMB_BACK`), the cube is set on the palm at
 y = +14 mm, clear of both, and the thumb tip curls over it. Two questions, judged by the cube:
 
-- **a prescribed turn** (`hand.open_loop.prescribed_turn`): does the grasp let it be turned to 90°
+- **a prescribed turn** (`hand.spin_probes.prescribed_turn`): does the grasp let it be turned to 90°
   flat, and keep it there once let go? With the thumb tip at 0.6 and at 0.9, the flex at 0; and, to
   compare, the hand as it is with the fingers flat and the cube at y = +30 mm (`CUBE_Y_HERE_M`, as far
   from the thumb as the palm allows; flat fingers lie flush with the palm, so the sweep passes over them).
@@ -24,9 +24,10 @@ from dataclasses import replace
 
 from cases import print_cases
 
-from hand.open_loop import motion, prescribed_turn
+from hand.open_loop import motion
 from hand.scenes import CubeScene, CubeSceneConfig, cube_start_position
 from hand.spec import DEFAULT_HAND
+from hand.spin_probes import prescribed_turn
 
 THUMB_BACK = replace(DEFAULT_HAND, thumb=replace(DEFAULT_HAND.thumb, mount_xyz=(-0.004, -0.030, 0.0)))
 CUBE_Y_M = 0.014  # the 6.4 cm sweep clears the thumb's column and the finger roots

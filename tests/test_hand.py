@@ -324,7 +324,8 @@ def test_the_thumbs_push_turns_the_pinched_cube_about_the_far_pads_not_about_its
     """Why item 5 (a) is not met (docs/experiments.md, `scripts/spin_couples.py`): the swing turns the
     pinched cube counter-clockwise, but about the ring pad, so its centre travels with the turn; and
     the spin's criteria judge a turn that leaves the cube where it was."""
-    from hand.open_loop import Couple, CubeMotion, spun, try_couple
+    from hand.open_loop import CubeMotion
+    from hand.spin_probes import Couple, spun, try_couple
 
     path = try_couple(Couple([{"thumb.scaffold.2": 0.2}, {"thumb.scaffold.2": 0.4}]), dwell_s=1.0)
     (_, small), (_, large) = path
@@ -344,7 +345,7 @@ def test_even_an_ideal_couple_cannot_leave_the_pinched_cube_turned_90_degrees_an
     a pure torque about the palm normal, with no push, turns the pinched cube past the diagonal, but
     the thumb meets it near its top edge and the fingers along their height, so the turn tips it; and
     once the couple is gone it is neither at 90° nor flat. A hand change that lifts this wall fails here."""
-    from hand.open_loop import ideal_couple
+    from hand.spin_probes import ideal_couple
 
     for torque in (0.1, 0.2):
         outcome = ideal_couple(torque)
@@ -358,7 +359,7 @@ def test_a_turn_imposed_on_the_pinched_cube_tips_it_through_the_twist_knots_and_
     follow 0 → 45° → 90°, and the grasp decides the rest. The pads stuck to the cube follow it
     sideways on their twist knots, which also lift a curled pad, so the turn tips the cube; stiffer
     knots tip it less (they carry it sideways instead). Let go at 90°, it is not left turned and flat."""
-    from hand.open_loop import prescribed_turn
+    from hand.spin_probes import prescribed_turn
 
     turn = prescribed_turn()
     assert turn.at[45.0].held and abs(turn.at[45.0].yaw_deg - 45.0) < 5.0, turn  # the servo did turn it
