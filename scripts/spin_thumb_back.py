@@ -13,7 +13,9 @@ y = +14 mm, clear of both, and the thumb tip curls over it. Two questions, judge
 - **which actuator turns it**: each of the thumb's swing and roll, both together, and the index,
   middle and ring fingers curling, ramped to 1.0 in five settings held 1 s each (`try_couple`).
 
-One JSON line per case. Measured, not adopted: every grasp and figure of the hand would change.
+One JSON line per case. `held` there means pinched between the thumb and a finger
+(`hand.open_loop.CubeMotion`); a cube pinned between the thumb and the palm, as here, reads False:
+its contacts say what holds it. Measured, not adopted: every grasp and figure of the hand would change.
 
     python scripts/spin_thumb_back.py [--workers 2]
 """
