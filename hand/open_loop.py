@@ -80,20 +80,16 @@ def grip(scene: CubeScene) -> dict[str, dict[str, object]]:
     client, body = scene.client, scene.objects[CUBE]
     _, palm = scene.palm_pose_world()
     centre = np.array(client.getBasePositionAndOrientation(body)[0])
-    sums: dict[str, list[np.ndarray]] = {}
+    sums: dict[str, list] = {}  # group → [normal force, force-weighted point, friction]
     for point in client.getContactPoints(bodyA=body, bodyB=scene.hand):
-        normal_n = point[9]
-        friction = point[10] * np.array(point[11]) + point[12] * np.array(point[13])  # on the cube (body A)
-        at = np.array(point[5]) - centre
-        group = scene.link_group[point[4]]
-        total = sums.setdefault(group, [np.zeros(1), np.zeros(3), np.zeros(3)])
-        total[0] += normal_n
-        total[1] += normal_n * at
-        total[2] += friction
+        total = sums.setdefault(scene.link_group[point[4]], [0.0, np.zeros(3), np.zeros(3)])
+        total[0] += point[9]
+        total[1] += point[9] * (np.array(point[5]) - centre)
+        total[2] += point[10] * np.array(point[11]) + point[12] * np.array(point[13])  # on the cube (body A)
     out = {}
     for group, (normal_n, moment, friction) in sorted(sums.items()):
-        at = moment / normal_n[0] if normal_n[0] > 0 else moment
-        out[group] = {"n": round(float(normal_n[0]), 2),
+        at = moment / normal_n if normal_n > 0 else moment
+        out[group] = {"n": round(normal_n, 2),
                       "at_mm": [round(float(v) * 1000, 1) for v in palm.inv().apply(at)],
                       "friction_n": [round(float(v), 2) for v in palm.inv().apply(friction)]}
     return out

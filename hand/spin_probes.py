@@ -80,11 +80,13 @@ def spun(m: CubeMotion) -> bool:
 
 
 def _grasped(width_m: float, inclination_deg: float = 0.0, grasp_extra: dict[str, float] | None = None,
-                cube_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0), grasp: str = "pinch") -> CubeScene:
+             cube_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0), grasp: str = "pinch",
+             cube_yaw_deg: float = 0.0) -> CubeScene:
     """The grasp for this width (`hand.scenes.grasp_actuation`), with `grasp_extra` inflated as it forms."""
     actuation = None if grasp_extra is None else {**grasp_actuation(grasp, width_m), **grasp_extra}
     return CubeScene(CubeSceneConfig(grasp=grasp, cube_width_m=width_m, palm_inclination_deg=inclination_deg,
-                                     initial_actuation=actuation, cube_offset_m=cube_offset_m))
+                                     initial_actuation=actuation, cube_offset_m=cube_offset_m,
+                                     cube_yaw_deg=cube_yaw_deg))
 
 
 def try_couple(couple: Couple, width_m: float = 0.045, dwell_s: float = 1.0,
@@ -138,9 +140,7 @@ def snap_turn(width_m: float = 0.045, offset_m: tuple[float, float, float] = (0.
     the cube; a dropped cube is an outcome (held False), not an error.
     """
     start_offset = (SNAP_OFFSET_M + offset_m[0], offset_m[1], offset_m[2])
-    scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, cube_yaw_deg=yaw_deg,
-                                      initial_actuation={**grasp_actuation("pinch", width_m), **SNAP_GRASP_EXTRA},
-                                      cube_offset_m=start_offset))
+    scene = _grasped(width_m, grasp_extra=SNAP_GRASP_EXTRA, cube_offset_m=start_offset, cube_yaw_deg=yaw_deg)
     try:
         start, actuation = scene.cube_pose(), scene.actuation()
         try:

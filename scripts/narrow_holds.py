@@ -30,16 +30,16 @@ def drift_mm(case: tuple[float, float, float]) -> float:
     """The cube's drift over a 10 s hold (inf if it was lost)."""
     raise_m, width, inclination = case
     offset = (0.0, 0.0, raise_m - NARROW_PINCH_RAISE_M)  # from where the operator now pinches it
+    scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width, palm_inclination_deg=inclination,
+                                      cube_offset_m=offset))
     try:
-        scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width, palm_inclination_deg=inclination,
-                                          cube_offset_m=offset))
         start = scene.cube_pose().position_m.copy()
         scene.advance(10.0)
-        moved = float(np.linalg.norm(scene.cube_pose().position_m - start))
-        scene.close()
-        return round(moved * 1000, 2)
+        return round(float(np.linalg.norm(scene.cube_pose().position_m - start)) * 1000, 2)
     except PlantFault:
         return float("inf")
+    finally:
+        scene.close()
 
 
 def main() -> None:

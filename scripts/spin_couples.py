@@ -8,7 +8,7 @@ the little finger curled hard (1.0, 0.3) in the pinch, the cube 12, 14 or 16 mm 
 swing ramped to 0.7 by 0.02, 0.05 or 0.1 a control period and held 1 s. A turn that a funnel could
 learn would not depend on the rate. Last, the best turn found from there (`hand.spin_probes.snap_turn`:
 the swing to 0.4, then the little finger curled on and the thumb tip let give) from the nominal start,
-from 10 seeded starts moved ±3 mm and turned ±5° (as `funnels experiment robustness` perturbs them),
+from the 10 starts `funnels experiment robustness --seeds 10` perturbs (±3 mm, ±5°; `start_perturbation`),
 and at 4.0 and 5.5 cm, judged as issue 15 judges a spin (90° ± 15°, tilt under 15°, held).
 Deterministic.
 
@@ -20,9 +20,8 @@ from __future__ import annotations
 import argparse
 import json
 
-import numpy as np
-
-from hand.spin_probes import COUPLES, ramped_turn, snap_turn, spun, try_couple, turned_and_kept
+from funnels.experiments import start_perturbation
+from hand.spin_probes import COUPLES, SNAP_GRASP_EXTRA, ramped_turn, snap_turn, spun, try_couple, turned_and_kept
 
 
 def main() -> None:
@@ -49,15 +48,14 @@ def main() -> None:
     for offset in (0.012, 0.014, 0.016):
         cells = []
         for rate in rates:
-            m = ramped_turn(args.width, offset, rate, {"little.proximal": 1.0, "little.distal": 0.3})
+            m = ramped_turn(args.width, offset, rate, SNAP_GRASP_EXTRA)
             turns.append(m.yaw_deg)
             cells.append(f"{m.yaw_deg:+.0f}/{m.tilt_deg:.0f}/{m.dx_m * 1000:+.0f}{'' if m.held else '!'}")
         print(f"  {f'{offset * 1000:.0f} mm':12s}" + "".join(f"{c:>20s}" for c in cells))
     print("\nthe best snap (hand.spin_probes.snap_turn) from perturbed starts")
-    rng = np.random.default_rng(0)
     starts = [("nominal", 0.045, (0.0, 0.0, 0.0), 0.0)]
-    for seed in range(10):
-        dx, dy, yaw = rng.uniform(-0.003, 0.003), rng.uniform(-0.003, 0.003), rng.uniform(-5.0, 5.0)
+    for seed in range(10):  # the robustness experiment's own starts for seeds 0-9
+        dx, dy, yaw = start_perturbation(seed)
         starts.append((f"seed {seed}: {dx * 1000:+.1f}, {dy * 1000:+.1f} mm, {yaw:+.1f}°", 0.045, (dx, dy, 0.0), yaw))
     starts += [("4.0 cm", 0.040, (0.0, 0.0, 0.0), 0.0), ("5.5 cm", 0.055, (0.0, 0.0, 0.0), 0.0)]
     spins = {}
