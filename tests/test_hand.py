@@ -9,7 +9,14 @@ import pytest
 
 from funnels.plant import Plant, PlantFault
 from hand.demonstrator import Demonstration, demonstrate
-from hand.scenes import CUBE, NARROW_PINCH_M, CubeScene, CubeSceneConfig, initial_actuation_vector
+from hand.scenes import (
+    CUBE,
+    NARROW_PINCH_M,
+    PLASTIC_DENSITY_KG_M3,
+    CubeScene,
+    CubeSceneConfig,
+    initial_actuation_vector,
+)
 from hand.sensors import nominal_ranges
 from hand.simulation import HandSimulation
 from hand.spec import DEFAULT_HAND
@@ -367,7 +374,7 @@ def test_a_turn_imposed_on_the_pinched_cube_tips_it_through_the_twist_knots_and_
     # contact by contact: the middle pad, above the cube's centre, drags its side down by more than the
     # cube weighs, sliding at its friction limit (combined 3.6) while it presses with a third of that
     middle = turn.grips[45.0]["middle"]
-    weight_n = 660.0 * 0.045**3 * 9.81
+    weight_n = PLASTIC_DENSITY_KG_M3 * 0.045**3 * 9.81
     assert middle["at_mm"][2] > 10.0 and middle["friction_n"][2] < -weight_n, middle
     assert abs(middle["friction_n"][2]) > 2.0 * middle["n"], middle
     assert not turn.spun_and_kept, turn
