@@ -35,6 +35,7 @@ SPIN_MAX_TILT_DEG, SPIN_MAX_DRIFT_M = 10.0, 0.01
 # the finger side the other way.
 SWING_RAMP = [{SWING: round(0.1 * k, 2)} for k in range(1, 9)]
 LITTLE_CURLED = {"little.proximal": 0.9, "little.distal": 0.15}  # as the ring finger is curled in the pinch
+OFFSET_PINCH = {"index.proximal": 0.9, "index.distal": 0.15, "ring.proximal": 0.0, "ring.distal": 0.0}
 
 
 @dataclass(frozen=True)
@@ -69,6 +70,13 @@ COUPLES: dict[str, Couple] = {
     "the same, with the swing to 0.3": Couple(
         [{"middle.proximal": round(0.9 + 0.02 * k, 3), "ring.proximal": round(0.9 - 0.1 * k, 3),
           SWING: round(0.06 * k, 3)} for k in range(1, 6)]),
+    # Session 12: a pinch whose squeeze is itself the couple. The thumb pad (x = -4 mm) pushes +y on the
+    # cube's little-finger side while the index and middle pads push -y on its index side; the swing's
+    # drag at the thumb turns it the same way.
+    "offset pinch: index and middle against the thumb, the cube 18 mm towards the index, then swing": Couple(
+        SWING_RAMP, OFFSET_PINCH, (-0.018, 0.0, 0.0)),
+    "the same, the thumb flexed to 0.5 as well (a harder squeeze)": Couple(
+        [{"thumb.scaffold.1": 0.5, **setting} for setting in SWING_RAMP], OFFSET_PINCH, (-0.018, 0.0, 0.0)),
 }
 
 
