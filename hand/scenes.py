@@ -39,24 +39,36 @@ PINCH_GRASP: dict[str, float] = {  # "pinch": the cube held off the palm between
 GRASPS = {"palm": INITIAL_GRASP, "pinch": PINCH_GRASP}
 PINCH_PAD_Y_M, PINCH_Z_M = 0.063, 0.05  # where the curled fingers' distal pads face the thumb
 # In the formed pinch the middle and ring pads touch the cube at x = -13.3 and +11.5 mm (palm frame,
-# measured at 2.8 cm), and the cube's centre is at x = -2 mm. A cube narrower than this spans both pads
-# with less than 2 mm to spare, and hinges about their edges instead of sliding with them (hand v2.1 at
-# 2.8 cm: the ring pad 0.4 mm from the edge, the shift pushed the cube 7.8 mm the wrong way).
-NARROW_PINCH_M = 2 * (0.0135 + 0.002)
+# measured at 2.8 cm), and the cube's centre is at x = -2 mm. A cube under 3.1 cm spans both pads with
+# less than 2 mm to spare, and hinges about their edges instead of sliding with them (hand v2.1 at 2.8 cm:
+# the ring pad 0.4 mm from the edge, the shift pushed the cube 7.8 mm the wrong way). Up to 3.7 cm the
+# two-pad pinch still holds the cube so that no swing shifts it 1 cm under 15° of tilt; from 3.8 cm it
+# does (session 12, `python scripts/open_loop_paths.py --widths ...`, docs/hand.md "Narrow cubes").
+NARROW_PINCH_M = 0.038
 # So the operator pinches a narrower cube between the thumb and the ring pad alone: the middle finger
-# stands back (proximal 0.5 clears a 2.8-3.1 cm cube at every inclination; 0.6 did on hand v2.1, but
-# on v2.2 the cube's weight at 270° brought it onto the middle pad with 0.05-0.18 N), and the ring
-# finger, whose strains are the shift's target, holds the cube as it does in the wide pinch.
+# stands back (proximal 0.5 clears every 2.8-3.75 cm cube at every inclination, `scripts/narrow_holds.py`;
+# 0.6 did on hand v2.1 below 3.1 cm, but on v2.2 the cube's weight at 270° brought it onto the middle pad
+# with 0.05-0.18 N), and the ring finger, whose strains are the shift's target, holds the cube as it does
+# in the wide pinch.
 NARROW_PINCH: dict[str, float] = {**PINCH_GRASP, "middle.proximal": 0.50}
-# And 12 mm higher than a wide cube (session 11). At the wide cube's height the ring pad meets a 2.8 cm
-# cube 0.5 mm inside its +x edge and the thumb's push tips it about 1.8° per millimetre of shift: no swing
-# shifted it 1 cm under 15° of tilt (best +7.8 mm at 14°). Raised, the pad meets it further inside that
-# edge, and from 10 mm up the swing shifts 2.8-3.0 cm cubes 1 cm with 9-12° of tilt; with the palm folded
-# for the pass, every raise from 12 to 18 mm also passes them to the little finger (`python
-# scripts/narrow_pinch.py`, docs/hand.md "Narrow cubes"). But from 15 mm up the pinch no longer holds
-# every narrow cube at every inclination (2.9 cm at 210° is lost, 2.95 cm at 333° drifts 13 mm in 10 s);
-# at 12 mm 172 of 172 such holds drift under 3 mm. So 12 mm: the lowest raise at which both hold.
-NARROW_PINCH_RAISE_M = 0.012
+# And higher than a wide cube: (below this width, by this much). At the wide cube's height the ring pad
+# meets a 2.8 cm cube 0.5 mm inside its +x edge and the thumb's push tips it about 1.8° per millimetre of
+# shift: no swing shifts a 2.8-3.3 cm cube 1 cm under 15° of tilt. Raised, the pad meets it further inside
+# that edge. With the palm folded for the pass (`python scripts/narrow_pinch.py`):
+# - under 3.1 cm, 12 mm (session 11): from 12 to 18 mm every 2.8-3.0 cm cube shifts and passes, while 9
+#   and 10 mm lose the 2.8 cm pass (tilted 16.7° and 15.2°); from 15 mm up the pinch no longer holds every
+#   such cube at every inclination, at 12 mm every one of them drifts under 3 mm in 10 s;
+# - from 3.1 cm, 9 mm (session 12): at 12 mm a 3.2 or 3.3 cm cube passes tilted 15.5-15.8°; at 9 mm every
+#   3.1-3.7 cm cube shifts and passes (tilt 13.2-14.3°), and none drifts 1 mm in 10 s at any inclination.
+NARROW_PINCH_RAISES_M: tuple[tuple[float, float], ...] = ((0.031, 0.012), (NARROW_PINCH_M, 0.009))
+
+
+def pinch_raise_m(width_m: float) -> float:
+    """How much higher than a wide cube the operator pinches a cube of `width_m` (0 for a wide one)."""
+    for below_m, raise_m in NARROW_PINCH_RAISES_M:
+        if width_m < below_m:
+            return raise_m
+    return 0.0
 
 
 def grasp_actuation(grasp: str, width_m: float) -> dict[str, float]:
@@ -107,8 +119,7 @@ def cube_start_position(width_m: float, grasp: str = "palm") -> np.ndarray:
     and finger roots rests with its near face 1 mm from the thumb pad, over the finger roots.
     """
     if grasp == "pinch":
-        raise_m = NARROW_PINCH_RAISE_M if width_m < NARROW_PINCH_M else 0.0
-        return np.array([-0.002, PINCH_PAD_Y_M - 0.001 - width_m / 2, PINCH_Z_M + raise_m])
+        return np.array([-0.002, PINCH_PAD_Y_M - 0.001 - width_m / 2, PINCH_Z_M + pinch_raise_m(width_m)])
     thumb_pad_y, finger_root_y = -0.004, 0.049
     y = finger_root_y - 0.001 - width_m / 2
     y = max(y, thumb_pad_y + 0.001 + width_m / 2)

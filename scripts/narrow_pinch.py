@@ -1,6 +1,6 @@
-"""Why a narrow cube is pinched 12 mm higher and the pass folds the palm (issue 14, item 5 (d)).
+"""Why a narrow cube is pinched higher and the pass folds the palm (issue 14, items 5 (b)-(d)).
 
-For cubes of 2.8, 2.9 and 3.0 cm (the narrow pinch: the thumb against the ring pad alone), it raises
+For cubes of 2.8, 2.9, 3.0, 3.3 and 3.6 cm (the narrow pinch: the thumb against the ring pad alone), it raises
 the cube's start by 0 to 18 mm and, for each raise, runs `hand.open_loop`'s search and replay: the
 smallest swing that shifts the cube 1 cm along +x under 15° of tilt and turn, then the pass to the
 little finger with the palm bellows at 0 (no fold) and at `PASS_PALM`. Judged by the cube. One JSON
@@ -14,15 +14,15 @@ from __future__ import annotations
 from cases import print_cases
 
 from hand.open_loop import PASS_PALM, find_shift, replay_shift_and_pass
-from hand.scenes import NARROW_PINCH_RAISE_M
+from hand.scenes import pinch_raise_m
 
-WIDTHS_M = (0.028, 0.029, 0.030)
-RAISES_M = (0.0, 0.006, 0.010, 0.012, 0.015, 0.018)
+WIDTHS_M = (0.028, 0.029, 0.030, 0.033, 0.036)
+RAISES_M = (0.0, 0.006, 0.009, 0.010, 0.012, 0.015, 0.018)
 
 
 def run(case: tuple[float, float]) -> dict[str, object]:
     width, raise_m = case
-    offset = (0.0, 0.0, raise_m - NARROW_PINCH_RAISE_M)  # from where the operator now pinches it
+    offset = (0.0, 0.0, raise_m - pinch_raise_m(width))  # from where the operator now pinches it
     row: dict[str, object] = {"width_m": width, "raise_mm": round(raise_m * 1000, 1)}
     swing = find_shift(width, cube_offset_m=offset)
     row["swing"] = swing

@@ -1,5 +1,5 @@
 # Shift with the cube pinched off the palm between the thumb and the middle/ring fingertip pads
-# (a cube under 3.1 cm between the thumb and the ring pad alone: hand/scenes.py says why).
+# (a cube under 3.8 cm between the thumb and the ring pad alone: hand/scenes.py says why).
 # Target: the ring finger's twist and proximal strain, changed as the demonstration changed them.
 # - Not its lateral strain (the paper used all four): the operator translates the cube without
 #   tilting it, but the thumb's swing always tilts it a little, which bends the ring finger sideways

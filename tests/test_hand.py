@@ -309,10 +309,10 @@ def test_free_motion_lanes_follow_the_kinematic_tree_and_sampling_them_at_once_i
         assert moved.max() > 0.1  # the group really moved its sensors
 
 
-@pytest.mark.parametrize("width_m", [0.028, 0.03, 0.045, 0.06])
+@pytest.mark.parametrize("width_m", [0.028, 0.03, 0.034, 0.045, 0.06])
 def test_an_open_loop_swing_shifts_the_pinched_cube_a_centimetre_and_the_gait_passes_it_to_the_little_finger(width_m):
     """Issue 14, item 5 (b)-(d): the plant can do what the shift and gait funnels must learn, at the paper's
-    narrowest and widest cubes too (a narrow cube is pinched by the ring pad alone, 12 mm higher)."""
+    narrowest and widest cubes too (a cube under 3.8 cm is pinched by the ring pad alone, 9-12 mm higher)."""
     from hand.open_loop import find_shift, replay_shift_and_pass
 
     swing = find_shift(width_m)
@@ -396,10 +396,10 @@ def test_the_thumb_tip_pad_meets_the_little_fingers_pad_face_to_face_in_free_mot
     assert reach.distance_m < 0.002 and reach.facing < OPPOSED, reach
 
 
-@pytest.mark.parametrize("width_m, middle", [(0.029, 0.5), (0.045, 0.9)])
+@pytest.mark.parametrize("width_m, middle", [(0.029, 0.5), (0.035, 0.5), (0.045, 0.9)])
 def test_funnels_scene_hold_prints_the_grasp_it_formed_and_whether_it_held(width_m, middle, calibration_cache, capsys):
     """Issue 14, item 4: `funnels scene FILE --hold-s S` ends with one JSON line (held, drift_m, contacts_n);
-    it names the actuation the grasp was formed with, which for a cube under 3.1 cm is the narrow pinch."""
+    it names the actuation the grasp was formed with, which for a cube under 3.8 cm is the narrow pinch."""
     from funnels.cli import main
 
     shift = str(Path(__file__).resolve().parents[1] / "sequences" / "shift.yaml")

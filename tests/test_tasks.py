@@ -150,3 +150,19 @@ def test_the_cube_reports_how_far_it_sank_below_its_start_over_the_whole_run():
     for _ in range(5):
         stats.observe({}, frozenset())
     assert stats.summary() == {"object_max_drop_m": 0.007}  # the lowest point, not the last
+
+
+def test_a_frozen_run_says_when_the_memory_it_was_given_is_not_there(tmp_path):
+    """A memory path is relative to the sequence file: one typed relative to the working directory is not
+    found, and a frozen run would then learn from nothing and keep nothing, silently."""
+    missing = tmp_path / "no-such" / "memory.npz"
+    sequence = load_sequence(ROOT / "sequences" / "linear_demo.yaml", [f"skills.reach.memory={missing}"])
+    lines: list[str] = []
+    report = run_sequence(sequence, RunOptions(echo=lines.append, frozen=True))
+    assert report["status"] == "SUCCESS"
+    assert any("no memory for reach" in line and str(missing) in line for line in lines), lines
+    assert not missing.exists()  # and frozen: nothing written
+    lines.clear()
+    sequence = load_sequence(ROOT / "sequences" / "linear_demo.yaml", [f"skills.reach.memory={missing}"])
+    run_sequence(sequence, RunOptions(echo=lines.append, frozen=True, fresh=True))
+    assert not any("no memory" in line for line in lines)  # fresh: an empty memory is what was asked for

@@ -82,6 +82,9 @@ def prepare_memories(sequence: Sequence, rig: Rig, options: RunOptions, only: se
         memory = None
         if path.exists() and not options.fresh:
             memory = FunnelMemory.load(path, tuple(plant.sensors), tuple(plant.actuators), rig.fingerprint)
+        elif options.frozen and not options.fresh:  # asked to use a memory, and none is there: say so
+            options.echo(f"no memory for {name} at {path} (a skill's memory is relative to the sequence file): "
+                         "it learns from an empty memory, and --frozen keeps none of it")
         if provenance is not None:
             provenance[name] = memory_provenance(path, memory)
         wants_change = any(isinstance(s, FunnelSpec) and s.target_mode == "change" and (s.target_from or n) == name
