@@ -13,6 +13,11 @@ y = +14 mm, clear of both, and the thumb tip curls over it. Two questions, judge
 - **which actuator turns it**: each of the thumb's swing and roll, both together, and the index,
   middle and ring fingers curling, ramped to 1.0 in five settings held 1 s each (`try_couple`).
 
+The thumb tip there presses the cube's top edge, 17 mm from its centre, so the cube turns about the
+thumb. A second copy (`LONG_TIP`, session 12) also gives the thumb tip 10 links instead of 6, so that
+at 0.7 its pad pins the top face within 4 mm of the centre (the cube at y = +20 mm), and asks both
+questions again, with the little finger, the palm bellows and the abduction bellows among the actuators.
+
 One JSON line per case. `held` there means pinched between the thumb and a finger
 (`hand.open_loop.CubeMotion`); a cube pinned between the thumb and the palm, as here, reads False:
 its contacts say what holds it. Measured, not adopted: every grasp and figure of the hand would change.
@@ -36,6 +41,9 @@ CUBE_Y_M = 0.014  # the 6.4 cm sweep clears the thumb's column and the finger ro
 OFFSET_M = (0.0, CUBE_Y_M - float(cube_start_position(0.045, "palm")[1]), 0.0)
 CUBE_Y_HERE_M = 0.030
 OFFSET_HERE_M = (0.0, CUBE_Y_HERE_M - float(cube_start_position(0.045, "palm")[1]), 0.0)
+LONG_TIP = replace(THUMB_BACK, thumb=replace(THUMB_BACK.thumb, tip=replace(THUMB_BACK.thumb.tip, compartments=(10,))))
+LONG_TIP_GRASP = {"thumb.tip": 0.7, "thumb.scaffold.1": 0.0}  # the pad on the top face, 1.6 and 3.2 mm from its centre
+OFFSET_LONG_M = (0.0, 0.020 - float(cube_start_position(0.045, "palm")[1]), 0.0)
 
 
 def ramp(*names: str) -> list[dict[str, float]]:
@@ -50,6 +58,9 @@ PLANS = {
     "the middle finger curls": ramp("middle.proximal", "middle.distal"),
     "the ring finger curls": ramp("ring.proximal", "ring.distal"),
 }
+LONG_TIP_PLANS = {**PLANS, "the little finger curls": ramp("little.proximal", "little.distal"),
+                  "the palm bellows": ramp("palm"), "abduction.1": ramp("abduction.1"),
+                  "abduction.3": ramp("abduction.3")}
 
 
 def run(case: tuple[str, float | str]) -> dict[str, object]:
@@ -62,25 +73,33 @@ def run(case: tuple[str, float | str]) -> dict[str, object]:
         grasp = {"thumb.tip": float(value), "thumb.scaffold.1": 0.0}
         outcome = prescribed_turn(spec=THUMB_BACK, grasp="palm", initial_actuation=grasp, cube_offset_m=OFFSET_M)
         return {"case": f"prescribed turn, thumb tip {value}", **outcome.as_dict()}
-    grasp = {"thumb.tip": 0.9, "thumb.scaffold.1": 0.0}
-    scene = CubeScene(CubeSceneConfig(grasp="palm", initial_actuation=grasp, cube_offset_m=OFFSET_M), THUMB_BACK)
+    if kind == "long tip turn":
+        outcome = prescribed_turn(spec=LONG_TIP, grasp="palm", initial_actuation=LONG_TIP_GRASP,
+                                  cube_offset_m=OFFSET_LONG_M)
+        return {"case": "thumb back with a 10-link tip, prescribed turn, thumb tip 0.7", **outcome.as_dict()}
+    long_tip = kind == "long tip plan"
+    grasp = LONG_TIP_GRASP if long_tip else {"thumb.tip": 0.9, "thumb.scaffold.1": 0.0}
+    scene = CubeScene(CubeSceneConfig(grasp="palm", initial_actuation=grasp,
+                                      cube_offset_m=OFFSET_LONG_M if long_tip else OFFSET_M),
+                      LONG_TIP if long_tip else THUMB_BACK)
     try:
         start, actuation = scene.cube_pose(), scene.actuation()
         path = []
-        for setting in PLANS[str(value)]:
+        for setting in (LONG_TIP_PLANS if long_tip else PLANS)[str(value)]:
             for name, v in setting.items():
                 actuation[scene.actuators.index(name)] = v
             scene.command(actuation)
             scene.advance(1.0)
             path.append({**setting, **motion(scene, start).as_dict()})
-        return {"case": str(value), "path": path}
+        return {"case": f"thumb back with a 10-link tip: {value}" if long_tip else str(value), "path": path}
     finally:
         scene.close()
 
 
 def main() -> None:
     cases: list[tuple[str, float | str]] = [("turn", 0.6), ("turn", 0.9), ("turn here", 0.9),
-                                            *(("plan", p) for p in PLANS)]
+                                            *(("plan", p) for p in PLANS), ("long tip turn", 0.7),
+                                            *(("long tip plan", p) for p in LONG_TIP_PLANS)]
     print_cases(run, cases, __doc__.splitlines()[0], width=False)
 
 
