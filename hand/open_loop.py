@@ -111,9 +111,13 @@ def _shifted(motion_: CubeMotion) -> bool:
 
 def find_shift(width_m: float, inclination_deg: float = 0.0, max_swing: float = 0.6,
                cube_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> float | None:
-    """The smallest swing (a multiple of the step) that shifts the cube 1 cm, or None.
+    """The smallest swing (a multiple of the step, or of half a step) that shifts the cube 1 cm, or None.
 
-    `cube_offset_m` moves the cube's start from where the operator pinches it (to measure that choice).
+    A narrow cube tilts about 1.3° per millimetre as it shifts, so the window between 1 cm and the
+    judge's tilt can be narrower than one step moves it (1.2-1.5 mm): a step that passes 1 cm but tips
+    the cube over the judge is taken again by half (a 3.25 cm cube: +10.0 mm at 13.8°, just short,
+    then +11.1 mm at 15.8°). `cube_offset_m` moves the cube's start from where the operator pinches it
+    (to measure that choice).
     """
     scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, palm_inclination_deg=inclination_deg,
                                       cube_offset_m=cube_offset_m))
@@ -121,15 +125,23 @@ def find_shift(width_m: float, inclination_deg: float = 0.0, max_swing: float = 
         start, actuation = scene.cube_pose(), scene.actuation()  # the grasp's
         i = scene.actuators.index(SWING)
         while actuation[i] + SWING_STEP <= max_swing + 1e-9:
+            before, swing_before = scene.snapshot(), float(actuation[i])
             try:
-                ramp_to(scene, actuation, SWING, actuation[i] + SWING_STEP, SWING_STEP)
+                ramp_to(scene, actuation, SWING, swing_before + SWING_STEP, SWING_STEP)
+                now = motion(scene, start)
+                if _shifted(now):
+                    return round(float(actuation[i]), 4)
+                if not now.held:
+                    return None
+                if now.dx_m >= SHIFT_M:  # past 1 cm in one step, but tipped or turned beyond the judge
+                    scene.restore(before)
+                    actuation[i] = swing_before
+                    ramp_to(scene, actuation, SWING, swing_before + SWING_STEP / 2, SWING_STEP)
+                    return round(float(actuation[i]), 4) if _shifted(motion(scene, start)) else None
             except PlantFault:  # dropped before it shifted
                 return None
-            now = motion(scene, start)
-            if _shifted(now):
-                return round(float(actuation[i]), 4)
-            if not now.held:
-                return None
+            finally:
+                scene.forget(before)
         return None
     finally:
         scene.close()

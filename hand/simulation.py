@@ -281,6 +281,10 @@ class HandSimulation:
         self.valves.commanded = snapshot.commanded.copy()
         self.time_s, self.steps = snapshot.time_s, snapshot.steps
 
+    def forget(self, snapshot: Snapshot) -> None:
+        """Free a snapshot no longer needed (PyBullet keeps every saved state until it is removed)."""
+        self.client.removeState(snapshot.state_id)
+
     def disable(self, actuator: str) -> None:
         """The actuator stays vented and ignores commands from now on."""
         self._disabled.add(actuator)
