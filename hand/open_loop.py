@@ -33,10 +33,17 @@ SHIFT_M = 0.01  # issue 14: at least 1 cm towards the little finger
 MAX_TILT_DEG = 15.0
 MAX_SHIFT_YAW_DEG = 15.0  # a shift translates: a cube turning over as it goes is not one (2.8 cm at swing 0.51: +54°)
 MAX_DROP_M = 0.01
-# Without the fold a 2.8-3.0 cm cube shifted 1 cm only just reaches the little finger's pad, and it tips
-# over as the ring finger lets go: 3 of the 15 narrow cases that `scripts/narrow_pinch.py` shifts pass
-# without it, 12 of 15 with it (all 9 at the raises from 12 to 18 mm). Wide cubes pass either way.
+# Without the fold a narrow cube shifted 1 cm only just reaches the little finger's pad, and it tips over
+# as the ring finger lets go: of the 32 narrow cases that `scripts/narrow_pinch.py` shifts, 3 pass with
+# the palm flat and all 32 with it folded (session 11, the swing held: 3 of 15 and 12 of 15). Wide cubes
+# pass either way.
 PASS_PALM = 0.3
+# Once the little finger has the cube, the thumb eases its swing to this fraction of the shift's. The
+# swing's push is what tilts the pinched cube as it shifts (10-14°), and the pass adds 1-4° to that:
+# with the swing held, six two-pad-pinched cubes between 3.8 and 4.05 cm ended tilted 15.2-17.1°, over
+# the judge. Eased to half, 19 widths from 2.8 to 6.0 cm end tilted 5.3-12.9°, still held by the thumb
+# and the little finger (0.7 of the swing: 6.3-15.0°; a probe, docs/hand.md).
+PASS_SWING_EASE = 0.5
 
 
 @dataclass(frozen=True)
@@ -149,8 +156,12 @@ def find_shift(width_m: float, inclination_deg: float = 0.0, max_swing: float = 
 
 def replay_shift_and_pass(width_m: float, swing: float, inclination_deg: float = 0.0, hold_s: float = 1.0,
                           cube_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0),
-                          pass_palm: float = PASS_PALM) -> dict[str, object]:
-    """The found swing from a new grasp, held; then the pass to the little finger. Judged by the cube."""
+                          pass_palm: float = PASS_PALM, pass_swing_ease: float = PASS_SWING_EASE) -> dict[str, object]:
+    """The found swing from a new grasp, held; then the pass to the little finger. Judged by the cube.
+
+    The pass: the palm folds to `pass_palm`, the little finger curls as the ring finger is curled, the
+    ring finger deflates (the gait), and the thumb eases its swing to `pass_swing_ease` of the shift's.
+    """
     scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, palm_inclination_deg=inclination_deg,
                                       cube_offset_m=cube_offset_m))
     try:
@@ -166,6 +177,7 @@ def replay_shift_and_pass(width_m: float, swing: float, inclination_deg: float =
             ramp_to(scene, actuation, "little.distal", ring["ring.distal"], 0.1)
             ramp_to(scene, actuation, "ring.distal", 0.0, 0.1)  # the gait: deflate both ring chambers
             ramp_to(scene, actuation, "ring.proximal", 0.0, 0.1)
+            ramp_to(scene, actuation, SWING, swing * pass_swing_ease, SWING_STEP)  # the little finger holds it now
             scene.advance(2.0)
         except PlantFault as fault:  # dropped: an outcome of the pass, not an error of the search
             out["pass"] = {"succeeded": False, "lost": str(fault)}

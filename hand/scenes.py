@@ -54,12 +54,14 @@ NARROW_PINCH: dict[str, float] = {**PINCH_GRASP, "middle.proximal": 0.50}
 # And higher than a wide cube: (below this width, by this much). At the wide cube's height the ring pad
 # meets a 2.8 cm cube 0.5 mm inside its +x edge and the thumb's push tips it about 1.8° per millimetre of
 # shift: no swing shifts a 2.8-3.3 cm cube 1 cm under 15° of tilt. Raised, the pad meets it further inside
-# that edge. With the palm folded for the pass (`python scripts/narrow_pinch.py`):
-# - under 3.1 cm, 12 mm (session 11): from 12 to 18 mm every 2.8-3.0 cm cube shifts and passes, while 9
-#   and 10 mm lose the 2.8 cm pass (tilted 16.7° and 15.2°); from 15 mm up the pinch no longer holds every
-#   such cube at every inclination, at 12 mm every one of them drifts under 3 mm in 10 s;
-# - from 3.1 cm, 9 mm (session 12): at 12 mm a 3.2 or 3.3 cm cube passes tilted 15.5-15.8°; at 9 mm every
-#   3.1-3.7 cm cube shifts and passes (tilt 13.2-14.3°), and none drifts 1 mm in 10 s at any inclination.
+# that edge: from 9 mm up every 2.8-3.6 cm cube shifts 1 cm tilted 10-14°, and with the palm folded and the
+# thumb easing its swing for the pass (`hand.open_loop`) every raise from 6 to 18 mm passes it (`python
+# scripts/narrow_pinch.py`, docs/hand.md "Narrow cubes"). From 15 mm up the pinch no longer holds every
+# narrow cube (2.9 cm at 210° is lost, 2.95 cm at 333° drifts 13 mm in 10 s). So:
+# - under 3.1 cm, 12 mm (session 11). 9 mm holds them as well and passes them open loop, but the shift
+#   funnel, learnt at 4.5 cm, then tips a held-out 2.8 cm cube at 270° by 16.0° (at 12 mm: 8-12°);
+# - from 3.1 cm, 9 mm (session 12): at 12 mm a 3.2 or 3.3 cm cube passed tilted 15.5-15.8° while the pass
+#   still held the swing; at 9 mm none of the 2.8-3.75 cm cubes drifts 1 mm in 10 s at any inclination.
 NARROW_PINCH_RAISES_M: tuple[tuple[float, float], ...] = ((0.031, 0.012), (NARROW_PINCH_M, 0.009))
 
 

@@ -3,8 +3,8 @@
 For cubes of 2.8, 2.9, 3.0, 3.3 and 3.6 cm (the narrow pinch: the thumb against the ring pad alone), it raises
 the cube's start by 0 to 18 mm and, for each raise, runs `hand.open_loop`'s search and replay: the
 smallest swing that shifts the cube 1 cm along +x under 15° of tilt and turn, then the pass to the
-little finger with the palm bellows at 0 (no fold) and at `PASS_PALM`. Judged by the cube. One JSON
-line per case; deterministic.
+little finger with the palm bellows at 0 (no fold) and at `PASS_PALM` (the thumb easing its swing as
+`hand.open_loop` does). Judged by the cube. One JSON line per case; deterministic.
 
     python scripts/narrow_pinch.py [--workers 2]
 """

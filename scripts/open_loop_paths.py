@@ -2,33 +2,46 @@
 
 For each width (default: the paper's 2.8, 4.5 and 6.0 cm) it searches the thumb's swing that shifts
 the pinched cube 1 cm towards the little finger (`hand/open_loop.py` says how), replays it in a
-new scene, then passes the cube to the little finger by deflating the ring finger. One JSON line
-per width; deterministic.
+new scene, then passes the cube to the little finger by deflating the ring finger, the thumb easing
+its swing to `--pass-swing-ease` of the shift's once the little finger has it (1: held). One JSON
+line per width, in order; deterministic.
 
-    python scripts/open_loop_paths.py [--widths 0.028 0.045 0.06] [--inclination 0]
+    python scripts/open_loop_paths.py [--widths 0.028 0.045 0.06] [--inclination 0] [--pass-swing-ease 0.5]
+        [--workers 2]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+from concurrent.futures import ProcessPoolExecutor
+from functools import partial
 
-from hand.open_loop import find_shift, replay_shift_and_pass
+from hand.open_loop import PASS_SWING_EASE, find_shift, replay_shift_and_pass
+
+
+def path(width: float, inclination: float, ease: float) -> dict[str, object]:
+    swing = find_shift(width, inclination)
+    row: dict[str, object] = {"width_m": width, "inclination_deg": inclination, "swing": swing}
+    if swing is None:
+        row["shift"] = {"succeeded": False, "reason": "no swing up to 0.6 shifted it 1 cm, held and flat"}
+    else:
+        row.update(replay_shift_and_pass(width, swing, inclination, pass_swing_ease=ease))
+    return row
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--widths", type=float, nargs="+", default=[0.028, 0.045, 0.06])
     parser.add_argument("--inclination", type=float, default=0.0, help="palm inclination, degrees")
+    parser.add_argument("--pass-swing-ease", type=float, default=PASS_SWING_EASE,
+                        help="the swing after the pass, as a fraction of the shift's (1: held)")
+    parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args()
-    for width in args.widths:
-        swing = find_shift(width, args.inclination)
-        row: dict[str, object] = {"width_m": width, "inclination_deg": args.inclination, "swing": swing}
-        if swing is None:
-            row["shift"] = {"succeeded": False, "reason": "no swing up to 0.6 shifted it 1 cm, held and flat"}
-        else:
-            row.update(replay_shift_and_pass(width, swing, args.inclination))
-        print(json.dumps(row))
+    run = partial(path, inclination=args.inclination, ease=args.pass_swing_ease)
+    with ProcessPoolExecutor(args.workers) as pool:
+        for row in pool.map(run, args.widths):
+            print(json.dumps(row))
 
 
 if __name__ == "__main__":
