@@ -3,11 +3,13 @@
 Each path is found by a deterministic search and judged by the cube, never by a sensor:
 - **shift**: from the pinch grasp, ramp the thumb's swing (0.03 a control period) until the cube
   has moved at least 1 cm along +x (towards the little finger) with its tilt and its turn under 15°
-  and still held; then the found swing is replayed in a new scene and held for a second, and judged again.
+  and still held (a last step that overshoots the tilt is taken again by half); then the found swing
+  is replayed in a new scene and held for a second, and judged again.
 - **pass**: from the shifted cube, fold the palm a little (the palm bellows at PASS_PALM, which
   brings the little finger in towards the thumb, as on the RH3), curl the little finger as the ring
-  finger is curled in the pinch, then deflate the ring finger (the paper's gait): the cube must end
-  on the little finger, off the ring finger, still held by the thumb, not dropped.
+  finger is curled in the pinch, deflate the ring finger (the paper's gait), then ease the swing
+  (PASS_SWING_EASE): the cube must end on the little finger, off the ring finger, still held by the
+  thumb, not dropped.
 
 These are not the skills: they show that the funnels have something to learn.
 `python scripts/open_loop_paths.py` runs them for the paper's widths and prints one JSON line each.
@@ -41,8 +43,8 @@ PASS_PALM = 0.3
 # Once the little finger has the cube, the thumb eases its swing to this fraction of the shift's. The
 # swing's push is what tilts the pinched cube as it shifts (10-14°), and the pass adds 1-4° to that:
 # with the swing held, six two-pad-pinched cubes between 3.8 and 4.05 cm ended tilted 15.2-17.1°, over
-# the judge. Eased to half, 19 widths from 2.8 to 6.0 cm end tilted 5.3-12.9°, still held by the thumb
-# and the little finger (0.7 of the swing: 6.3-15.0°; a probe, docs/hand.md).
+# the judge. Eased to half, all 45 widths of docs/hand.md from 2.8 to 6.0 cm end tilted 5.3-12.9°, still
+# held by the thumb and the little finger (`scripts/open_loop_paths.py`; 0.7 of the swing: 6.3-15.0°, a probe).
 PASS_SWING_EASE = 0.5
 
 

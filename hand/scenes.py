@@ -54,7 +54,7 @@ NARROW_PINCH: dict[str, float] = {**PINCH_GRASP, "middle.proximal": 0.50}
 # And higher than a wide cube: (below this width, by this much). At the wide cube's height the ring pad
 # meets a 2.8 cm cube 0.5 mm inside its +x edge and the thumb's push tips it about 1.8° per millimetre of
 # shift: no swing shifts a 2.8-3.3 cm cube 1 cm under 15° of tilt. Raised, the pad meets it further inside
-# that edge: from 9 mm up every 2.8-3.6 cm cube shifts 1 cm tilted 10-14°, and with the palm folded and the
+# that edge: from 9 mm up every 2.8-3.6 cm cube shifts 1 cm tilted 9-14.7°, and with the palm folded and the
 # thumb easing its swing for the pass (`hand.open_loop`) every raise from 6 to 18 mm passes it (`python
 # scripts/narrow_pinch.py`, docs/hand.md "Narrow cubes"). From 15 mm up the pinch no longer holds every
 # narrow cube (2.9 cm at 210° is lost, 2.95 cm at 333° drifts 13 mm in 10 s). So:
