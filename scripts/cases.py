@@ -18,6 +18,12 @@ def print_cases(run: Callable[..., dict[str, object]], cases: Sequence[Any], des
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args()
     extra = [[args.width] * len(cases)] if width else []
-    with ProcessPoolExecutor(args.workers) as pool:
+    print_rows(run, cases, args.workers, *extra)
+
+
+def print_rows(run: Callable[..., dict[str, object]], cases: Sequence[Any], workers: int,
+               *extra: Sequence[Any]) -> None:
+    """`run(case, *extra)` for every case on `workers` processes; one JSON line each, in the cases' order."""
+    with ProcessPoolExecutor(workers) as pool:
         for row in pool.map(run, cases, *extra):
             print(json.dumps(row))

@@ -13,9 +13,9 @@ line per width, in order; deterministic.
 from __future__ import annotations
 
 import argparse
-import json
-from concurrent.futures import ProcessPoolExecutor
 from functools import partial
+
+from cases import print_rows
 
 from hand.open_loop import PASS_SWING_EASE, find_shift, replay_shift_and_pass
 
@@ -38,10 +38,7 @@ def main() -> None:
                         help="the swing after the pass, as a fraction of the shift's (1: held)")
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args()
-    run = partial(path, inclination=args.inclination, ease=args.pass_swing_ease)
-    with ProcessPoolExecutor(args.workers) as pool:
-        for row in pool.map(run, args.widths):
-            print(json.dumps(row))
+    print_rows(partial(path, inclination=args.inclination, ease=args.pass_swing_ease), args.widths, args.workers)
 
 
 if __name__ == "__main__":

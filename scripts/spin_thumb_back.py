@@ -31,10 +31,9 @@ from dataclasses import replace
 
 from cases import print_cases
 
-from hand.open_loop import motion
-from hand.scenes import CubeScene, CubeSceneConfig, cube_start_position
+from hand.scenes import INITIAL_GRASP, cube_start_position
 from hand.spec import DEFAULT_HAND
-from hand.spin_probes import prescribed_turn
+from hand.spin_probes import Couple, prescribed_turn, try_couple
 
 THUMB_BACK = replace(DEFAULT_HAND, thumb=replace(DEFAULT_HAND.thumb, mount_xyz=(-0.004, -0.030, 0.0)))
 CUBE_Y_M = 0.014  # the 6.4 cm sweep clears the thumb's column and the finger roots
@@ -78,23 +77,12 @@ def run(case: tuple[str, float | str]) -> dict[str, object]:
                                   cube_offset_m=OFFSET_LONG_M)
         return {"case": "thumb back with a 10-link tip, prescribed turn, thumb tip 0.7", **outcome.as_dict()}
     long_tip = kind == "long tip plan"
-    grasp = LONG_TIP_GRASP if long_tip else {"thumb.tip": 0.9, "thumb.scaffold.1": 0.0}
-    scene = CubeScene(CubeSceneConfig(grasp="palm", initial_actuation=grasp,
-                                      cube_offset_m=OFFSET_LONG_M if long_tip else OFFSET_M),
-                      LONG_TIP if long_tip else THUMB_BACK)
-    try:
-        start, actuation = scene.cube_pose(), scene.actuation()
-        path = []
-        for setting in (LONG_TIP_PLANS if long_tip else PLANS)[str(value)]:
-            for name, v in setting.items():
-                actuation[scene.actuators.index(name)] = v
-            scene.command(actuation)
-            scene.advance(1.0)
-            path.append({**setting, **motion(scene, start).as_dict()})
-        return {"case": f"thumb back with a 10-link tip: {value}" if long_tip else str(value), "path": path}
-    finally:
-        scene.close()
-
+    thumb = LONG_TIP_GRASP if long_tip else {"thumb.tip": 0.9, "thumb.scaffold.1": 0.0}
+    vented = dict.fromkeys(INITIAL_GRASP, 0.0)  # the palm grasp with its fingers vented: only the thumb over the cube
+    plan = (LONG_TIP_PLANS if long_tip else PLANS)[str(value)]
+    couple = Couple(plan, {**vented, **thumb}, OFFSET_LONG_M if long_tip else OFFSET_M, grasp="palm")
+    path = [{**setting, **m.as_dict()} for setting, m in try_couple(couple, spec=LONG_TIP if long_tip else THUMB_BACK)]
+    return {"case": f"thumb back with a 10-link tip: {value}" if long_tip else str(value), "path": path}
 
 def main() -> None:
     cases: list[tuple[str, float | str]] = [("turn", 0.6), ("turn", 0.9), ("turn here", 0.9),
