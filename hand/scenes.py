@@ -43,7 +43,8 @@ PINCH_PAD_Y_M, PINCH_Z_M = 0.063, 0.05  # where the curled fingers' distal pads 
 # less than 2 mm to spare, and hinges about their edges instead of sliding with them (hand v2.1 at 2.8 cm:
 # the ring pad 0.4 mm from the edge, the shift pushed the cube 7.8 mm the wrong way). Up to 3.7 cm the
 # two-pad pinch still holds the cube so that no swing shifts it 1 cm under 15° of tilt; from 3.8 cm it
-# does (session 12, `python scripts/open_loop_paths.py --widths ...`, docs/hand.md "Narrow cubes").
+# does (3.1-3.6 cm: session 11's `scripts/open_loop_paths.py`, when this bound was 3.1 cm; 3.7 and 3.8 cm:
+# session 12, a probe with the bound moved, not kept; docs/hand.md "Other widths").
 NARROW_PINCH_M = 0.038
 # So the operator pinches a narrower cube between the thumb and the ring pad alone: the middle finger
 # stands back (proximal 0.5 clears every 2.8-3.75 cm cube at every inclination, `scripts/narrow_holds.py`;
