@@ -2,8 +2,12 @@
 
 The operator's grip is a force-limited fixed constraint between the object and the world, whose
 target pose is moved smoothly (minimum-jerk) from the start pose over `over_s`; a push is a
-constant external force instead. Afterwards the operator lets go and the hand settles, deformed:
-the last Δs of that is the skill's target (`funnels/demo.py`). Motions are given in the palm frame.
+constant external force instead, pressed through the object's centre. A finger that presses travels
+only so far: if the grasp gives way and the object moves more than `PUSH_TRAVEL_M` along the push,
+the demonstration stops with a fault that says so (before, the force went on pushing a cube that had
+left the grasp, and the run failed with "the cube is 73 m from where the grasp held it").
+Afterwards the operator lets go and the hand settles, deformed: the last Δs of that is the skill's
+target (`funnels/demo.py`). Motions are given in the palm frame.
 """
 
 from __future__ import annotations
@@ -13,9 +17,14 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from funnels.plant import PlantFault
 from hand.bullet import pb
 from hand.simulation import HandSimulation
 
+# How far an operator's pressing finger follows the object. A grasp that resists the push moves it 2-3 mm
+# (the clamp's 2 N into a 4.5 cm pinch: 2.7 mm); one that gives way lets it go (a 3.2 cm cube held by the
+# ring pad alone slips past the pad's edge under 1.5 N).
+PUSH_TRAVEL_M = 0.01
 AXES = {"x": np.array([1.0, 0.0, 0.0]), "y": np.array([0.0, 1.0, 0.0]), "z": np.array([0.0, 0.0, 1.0])}
 
 
@@ -76,6 +85,12 @@ def demonstrate(sim: HandSimulation, obj: str, demo: Demonstration) -> list[np.n
             world_position, world_orientation = sim.palm_to_world(position_m, rotation)
             client.changeConstraint(grip, world_position, world_orientation, maxForce=demo.grip_force_n)
         else:
+            travel = float((sim.object_pose(obj).position_m - start.position_m) @ axis) * np.sign(demo.push_n)
+            if travel > PUSH_TRAVEL_M:
+                raise PlantFault(f"the grasp gave way under the operator's push of {demo.push_n:g} N along "
+                                 f"{demo.axis}: the {obj} moved {travel * 1000:.0f} mm in {k * sim.dt_s:.2f} s, "
+                                 f"past the {PUSH_TRAVEL_M * 1000:.0f} mm a pressing finger follows it; "
+                                 "demonstrate a smaller push_n")
             client.applyExternalForce(body, -1, list(palm.apply(axis * demo.push_n)),
                                       client.getBasePositionAndOrientation(body)[0], pb.WORLD_FRAME)
         sim.command(held)

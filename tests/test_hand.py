@@ -215,6 +215,28 @@ def test_demonstrated_push_deforms_the_hand_and_the_grasp_survives_it():
     scene.close()
 
 
+def test_a_push_the_grasp_gives_way_to_stops_with_a_fault_that_says_so():
+    """A 3.2 cm cube held by the ring pad alone slips past the pad's edge under the clamp's 2 N push: the
+    operator's finger follows it no further than PUSH_TRAVEL_M, instead of pushing it out of the world."""
+    from hand.demonstrator import PUSH_TRAVEL_M
+
+    scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=0.032))
+    start = scene.cube_pose().position_m
+    try:
+        with pytest.raises(PlantFault, match=r"gave way under the operator's push of 2 N along y.*push_n"):
+            demonstrate(scene, CUBE, Demonstration(push_n=2.0, axis="y", over_s=1.5))
+        moved = scene.cube_pose().position_m - start
+        assert PUSH_TRAVEL_M < moved[1] < 3 * PUSH_TRAVEL_M, moved
+    finally:
+        scene.close()
+    scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=0.032))  # the same grasp resists 1 N
+    try:
+        demonstrate(scene, CUBE, Demonstration(push_n=1.0, axis="y", over_s=1.5))
+        assert {"thumb", "ring"} <= set(scene.contacts(CUBE))
+    finally:
+        scene.close()
+
+
 def test_cube_teleported_into_the_palm_is_a_penetration_fault():
     scene = CubeScene()
     position, orientation = scene.palm_to_world(np.array([0.0, 0.0, 0.012]), scene.cube_pose().rotation)
