@@ -10,6 +10,7 @@ control period, and whether the change ever went the wrong way first (a sign rev
     python benchmarks/step_response.py [--steps 0.05 0.2] [--conditions free clamp]
         [--hz 480 --floor 6.25e-6 --damping 0.001 --angular-damping 12 --valve 0.1]   (to compare settings)
         [--twist-stiffness 0.06 --twist-decay 120]   (hand v2.2's twist knots; docs/hand.md, "v2.3")
+        [--valve-ramp 0.08]   (the valves' flow builds up over 80 ms for the steps; the grasp is formed as always)
         [--trace ACTUATOR SENSOR]...   (instead of the table: how that sensor moves, every 10 ms)
 """
 
@@ -43,11 +44,12 @@ def trajectory(sim: HandSimulation, command: np.ndarray) -> np.ndarray:
     return np.array(out)
 
 
-def responses(sim: HandSimulation, base: np.ndarray, steps: list[float],
-              actuators: list[int]) -> Iterator[tuple[int, float, np.ndarray]]:
+def responses(sim: HandSimulation, base: np.ndarray, steps: list[float], actuators: list[int],
+              valve_ramp_s: float = 0.0) -> Iterator[tuple[int, float, np.ndarray]]:
     """(actuator, step, stepped − unstepped readings over time) for each actuator and step."""
     sim.command(base)
     sim.advance(1.5)  # at rest
+    sim.valves.flow_ramp_s = valve_ramp_s
     start = sim.snapshot()
     twin = trajectory(sim, base)
     for i in actuators:
@@ -80,14 +82,15 @@ def scenes(conditions: list[str], spec: HandSpec) -> Iterator[tuple[str, HandSim
         scene.close()
 
 
-def trace(spec: HandSpec, conditions: list[str], steps: list[float], pairs: list[list[str]]) -> None:
+def trace(spec: HandSpec, conditions: list[str], steps: list[float], pairs: list[list[str]],
+          valve_ramp_s: float = 0.0) -> None:
     """Print each (actuator, sensor) pair's response, sample by sample; the last line is JSON."""
     traces: dict[str, dict[str, object]] = {}
     for condition, sim, base in scenes(conditions, spec):
         span = nominal_ranges(spec, sim.model)
         for actuator, sensor in pairs:
             k = spec.sensors.index(sensor)
-            for _, step, change in responses(sim, base, steps, [spec.actuators.index(actuator)]):
+            for _, step, change in responses(sim, base, steps, [spec.actuators.index(actuator)], valve_ramp_s):
                 key = f"{condition}:{actuator}+{step:g}:{sensor}"
                 fractions = [round(float(v), 2) for v in change[:round(0.25 / SAMPLE_S), k] / change[-1, k]]
                 traces[key] = {"settled_of_span": round(float(change[-1, k] / span[k]), 4), "fractions": fractions}
@@ -110,6 +113,8 @@ def main() -> None:
                         help="every finger's and the thumb tip's twist knots, N·m/rad")
     parser.add_argument("--twist-decay", type=float, default=integration.velocity_decay_twist_per_s,
                         help="the twist knots' velocity decay, 1/s")
+    parser.add_argument("--valve-ramp", type=float, default=0.0,
+                        help="the valves' flow builds up over this long, s (0: at once, as the hand runs)")
     parser.add_argument("--trace", nargs=2, action="append", metavar=("ACTUATOR", "SENSOR"),
                         help="instead of the table: the sensor's change after each step of the actuator, every "
                              f"{SAMPLE_S * 1000:.0f} ms for 0.25 s, as fractions of its settled change (repeatable)")
@@ -123,7 +128,7 @@ def main() -> None:
                                        velocity_decay_twist_per_s=args.twist_decay))
     names = spec.sensors
     if args.trace:
-        trace(spec, args.conditions, args.steps, args.trace)
+        trace(spec, args.conditions, args.steps, args.trace, args.valve_ramp)
         return
     t0 = time.perf_counter()
     worst, reversals, judged = 1.0, [], 0
@@ -131,7 +136,7 @@ def main() -> None:
           f"{'':<14} reversals")
     for condition, sim, base in scenes(args.conditions, spec):
         span = nominal_ranges(spec, sim.model)
-        for i, step, change in responses(sim, base, args.steps, list(range(len(spec.actuators)))):
+        for i, step, change in responses(sim, base, args.steps, list(range(len(spec.actuators))), args.valve_ramp):
             rows = judge(change, span)
             judged += len(rows)
             if not rows:
@@ -148,6 +153,7 @@ def main() -> None:
                       "physics_hz": args.hz, "inertia_floor_kgm2": args.floor, "joint_damping": args.damping,
                       "angular_damping": args.angular_damping, "valve_full_fill_s": args.valve,
                       "twist_stiffness": args.twist_stiffness, "twist_decay": args.twist_decay,
+                      "valve_ramp_s": args.valve_ramp,
                       "wall_s": round(time.perf_counter() - t0, 1)}))
 
 

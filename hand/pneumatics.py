@@ -102,12 +102,20 @@ class AirMassValves:
 
     Valves are not instant: filling from vented to the largest air mass takes `full_fill_time_s`.
     A disabled chamber is held vented and ignores commands (a burst tube or a dead valve).
+
+    `flow_ramp_s` > 0 makes the flow itself build up (and die down before the target) over that long
+    instead of starting at full rate, a jerk-limited profile. The hand runs with 0; it is there to
+    measure whether a smoother fill removes the step response's two sign reversals (it does not:
+    `benchmarks/step_response.py --valve-ramp`, docs/hand.md).
     """
 
-    def __init__(self, vented_kg: np.ndarray, max_kg: np.ndarray, full_fill_time_s: float):
+    def __init__(self, vented_kg: np.ndarray, max_kg: np.ndarray, full_fill_time_s: float,
+                 flow_ramp_s: float = 0.0):
         self.vented_kg = np.asarray(vented_kg, float)
         self.max_kg = np.asarray(max_kg, float)
         self.rate_kg_s = (self.max_kg - self.vented_kg) / full_fill_time_s
+        self.flow_ramp_s = flow_ramp_s
+        self.flow_kg_s = np.zeros(len(self.vented_kg))
         self.enabled = np.ones(len(self.vented_kg), bool)
         self.commanded = np.zeros(len(self.vented_kg))
         self.air_mass_kg = self.vented_kg.copy()
@@ -126,6 +134,7 @@ class AirMassValves:
         """Set the air masses at once (scene set-up, not a valve motion)."""
         self.command(actuation)
         self.air_mass_kg = self.to_air_mass(self.commanded)
+        self.flow_kg_s = np.zeros(len(self.vented_kg))
 
     def disable(self, index: int) -> None:
         self.enabled[index] = False
@@ -133,5 +142,16 @@ class AirMassValves:
 
     def step(self, dt_s: float) -> None:
         target = self.to_air_mass(self.commanded)
-        max_change = self.rate_kg_s * dt_s
-        self.air_mass_kg += np.clip(target - self.air_mass_kg, -max_change, max_change)
+        if self.flow_ramp_s <= 0.0:
+            max_change = self.rate_kg_s * dt_s
+            self.air_mass_kg += np.clip(target - self.air_mass_kg, -max_change, max_change)
+            return
+        # the fastest flow that can still die down at this ramp's rate by the time it reaches the target
+        change_rate = self.rate_kg_s / self.flow_ramp_s
+        error = target - self.air_mass_kg
+        wanted = np.sign(error) * np.minimum(self.rate_kg_s, np.sqrt(2.0 * change_rate * np.abs(error)))
+        self.flow_kg_s += np.clip(wanted - self.flow_kg_s, -change_rate * dt_s, change_rate * dt_s)
+        move = self.flow_kg_s * dt_s
+        arrived = np.sign(error) * (error - move) <= 0.0
+        self.air_mass_kg += np.where(arrived, error, move)
+        self.flow_kg_s = np.where(arrived, 0.0, self.flow_kg_s)

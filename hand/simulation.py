@@ -45,6 +45,7 @@ class Snapshot:
     state_id: int
     air_mass_kg: np.ndarray
     commanded: np.ndarray
+    flow_kg_s: np.ndarray
     time_s: float
     steps: int
 
@@ -272,13 +273,14 @@ class HandSimulation:
     def snapshot(self) -> Snapshot:
         """The whole state, physics and valves, to come back to (twin experiments, searches)."""
         return Snapshot(self.client.saveState(), self.valves.air_mass_kg.copy(), self.valves.commanded.copy(),
-                        self.time_s, self.steps)
+                        self.valves.flow_kg_s.copy(), self.time_s, self.steps)
 
     def restore(self, snapshot: Snapshot) -> None:
         """Back to a snapshot of this same world (bodies are not re-created)."""
         self.client.restoreState(snapshot.state_id)
         self.valves.air_mass_kg = snapshot.air_mass_kg.copy()
         self.valves.commanded = snapshot.commanded.copy()
+        self.valves.flow_kg_s = snapshot.flow_kg_s.copy()
         self.time_s, self.steps = snapshot.time_s, snapshot.steps
 
     def forget(self, snapshot: Snapshot) -> None:

@@ -62,3 +62,23 @@ def test_valves_fill_at_bounded_rate_and_disabled_stay_vented():
     for _ in range(10):
         valves.step(0.1)
     np.testing.assert_allclose(valves.actuation(), [1.0, 0.0])
+
+
+def test_a_jerk_limited_valve_starts_and_ends_its_flow_gently_and_lands_on_the_command():
+    """`flow_ramp_s`: the flow builds up over that long and dies down before the target, never past it."""
+    plain = AirMassValves(np.array([1.0]), np.array([2.0]), full_fill_time_s=0.1)
+    smooth = AirMassValves(np.array([1.0]), np.array([2.0]), full_fill_time_s=0.1, flow_ramp_s=0.05)
+    dt, path = 1.0 / 360.0, {"plain": [], "smooth": []}
+    for valves, name in ((plain, "plain"), (smooth, "smooth")):
+        valves.command(np.array([0.2]))
+        for _ in range(round(0.3 / dt)):
+            valves.step(dt)
+            path[name].append(float(valves.actuation()[0]))
+    plain_path, smooth_path = np.array(path["plain"]), np.array(path["smooth"])
+    assert plain_path[0] == pytest.approx(10.0 * dt)  # full rate from the first step
+    assert smooth_path[0] < 0.1 * plain_path[0]  # the smooth one starts its flow from nothing
+    assert np.all(np.diff(smooth_path) >= -1e-12) and smooth_path.max() <= 0.2 + 1e-12  # no overshoot
+    assert smooth_path[-1] == pytest.approx(0.2, abs=1e-9) and plain_path[-1] == pytest.approx(0.2)
+    reached = [int(np.argmax(p >= 0.2 - 1e-9)) for p in (plain_path, smooth_path)]
+    assert reached[1] > reached[0]  # gentler, so later: 0.2 in 20 ms at full rate, about 63 ms here
+    assert np.all(np.diff(smooth_path, 2)[:5] > 0)  # the flow is still building up
