@@ -58,9 +58,13 @@ skills:
     entry: {contact: [thumb, ring]}
     memory: memories/cube.shift.npz
   gait:
-    # open loop: the little finger curls onto the cube, then both ring-finger compartments deflate
+    # open loop: the palm folds a little (its bellows brings the little finger in towards the thumb, as
+    # the open-loop pass of hand/open_loop.py does), the little finger curls onto the cube, then both
+    # ring-finger compartments deflate. Without the fold a cube under 3.8 cm, pinched by the ring pad
+    # alone, tumbles as the ring lets go (3.2 cm: turned -75°, tilted 49°; docs/experiments.md).
     type: open_loop
     steps:
+      - {set: {palm: 0.3}, over_s: 1.0, hold_s: 0.2}
       - {set: {little.proximal: 0.9, little.distal: 0.15}, over_s: 1.0, hold_s: 0.5}
       - {set: {ring.proximal: 0.0, ring.distal: 0.0}, over_s: 1.0, hold_s: 0.6}
 tree:

@@ -182,6 +182,30 @@ def test_reconfiguration_without_spin_clamps_shifts_and_gaits_the_cube_then_does
     assert again["skills"][1]["object_delta"]["translation_m"][0] >= 0.01
 
 
+def test_the_sequences_gait_passes_a_narrow_cube_to_the_little_finger_without_tumbling_it(calibration_cache, tmp_path):
+    """A 3.2 cm cube, pinched by the ring pad alone, clamped with a push that pinch resists (1 N; 2 N makes
+    it give way) and shifted: the gait, which folds the palm before the ring finger lets go, leaves it on
+    the little finger and the thumb, off the ring, neither turned nor tipped (with the palm flat it turned
+    -75° and tipped 49°). The shift moves it under the 1 cm the reconfiguration asks (docs/experiments.md)."""
+    from funnels.tree.rig import build_rig
+
+    memories = [f"skills.{n}.memory={tmp_path}/{n}.npz" for n in ("clamp", "spin", "shift")]
+    sequence = load_sequence(ROOT / "sequences" / "cube_reconfiguration.yaml",
+                             [*memories, "tree={sequence: [clamp, shift, gait]}", "scene.cube_width_m=0.032",
+                              "skills.clamp.demo={push_n: 1.0, axis: y, over_s: 1.5}"])
+    rig = build_rig(sequence, 0, calibration_cache, show_progress=False)
+    try:
+        report = run_sequence(sequence, RunOptions(cache_dir=calibration_cache, frozen=True, echo=lambda line: None),
+                              rig=rig)
+        assert [s["status"] for s in report["skills"]] == ["SUCCESS"] * 3, report["reason"]
+        gait = report["skills"][2]
+        touching = set(rig.true_contacts())
+        assert {"little", "thumb"} <= touching and "ring" not in touching, touching
+        assert abs(gait["object_delta"]["yaw_deg"]) < 10 and gait["object_delta"]["tilt_deg"] < 5, gait["object_delta"]
+    finally:
+        rig.close()
+
+
 @pytest.mark.xfail(strict=True, reason=(
     "known defect: in the palm grasp (the cube on the palm, wrapped by middle and ring) the thumb's swing turns "
     "or tips the cube instead of translating it, and the controller reaches Δs near the target with the cube "
