@@ -93,24 +93,34 @@ def thumb_reach(sim: HandSimulation, finger: str, generations: int = 40, seed: i
 
 
 def main() -> None:
-    """python -m hand.reach [--opposed C]: the closest thumb-to-fingertip pad opposition for every finger, as JSON.
+    """python -m hand.reach [--opposed C] [--thumb-links N] [--thumb-link-mm L]: the closest thumb-to-fingertip
+    pad opposition for every finger, as JSON.
 
     `--opposed 1` drops the facing condition (where the pad centres can meet at all, however the pads face).
+    `--thumb-links` and `--thumb-link-mm` measure a copy of the hand with another thumb tip (hand v2.3: 6 of 11 mm).
     """
     import argparse
     import json
 
+    from hand.spec import DEFAULT_HAND
+
     parser = argparse.ArgumentParser(description=main.__doc__.splitlines()[0])
     parser.add_argument("--opposed", type=float, default=OPPOSED,
                         help="largest cosine between the pad normals (-0.5: at least 120° apart; 1: any)")
+    parser.add_argument("--thumb-links", type=int, default=None, help="bend joints of the thumb tip (6)")
+    parser.add_argument("--thumb-link-mm", type=float, default=None, help="length of each, mm (11)")
     args = parser.parse_args()
-    sim = HandSimulation(gravity=False)
+    spec = DEFAULT_HAND.with_thumb_tip(args.thumb_links,
+                                       args.thumb_link_mm / 1000 if args.thumb_link_mm else None)
+    sim = HandSimulation(spec, gravity=False)
     try:
         for finger in (f.name for f in sim.spec.fingers):
             r = thumb_reach(sim, finger, opposed=args.opposed)
             print(json.dumps({"finger": finger, "distance_mm": round(r.distance_m * 1000, 2),
                               "facing_cos": round(r.facing, 3),
                               "reached": r.distance_m < 0.002 and r.facing < args.opposed,
+                              "thumb_tip": {"links": spec.thumb.tip.compartments[0],
+                                            "link_mm": round(spec.thumb.tip.link_length_m * 1000, 2)},
                               "actuation": r.actuation}))
     finally:
         sim.close()
