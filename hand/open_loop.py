@@ -3,8 +3,9 @@
 Each path is found by a deterministic search and judged by the cube, never by a sensor:
 - **shift**: from the pinch grasp, ramp the thumb's swing (0.03 a control period) until the cube
   has moved at least 1 cm along +x (towards the little finger) with its tilt and its turn under 15°
-  and still held (a last step that overshoots the tilt is taken again by half); then the found swing
-  is replayed in a new scene and held for a second, and judged again.
+  and still held (a last step that overshoots the tilt is taken again by half); if no swing does, the
+  thumb is rolled a little first (ROLL_ASSISTS) and the swing searched again. Then the found path is
+  replayed in a new scene and held for a second, and judged again.
 - **pass**: from the shifted cube, fold the palm a little (the palm bellows at PASS_PALM, which
   brings the little finger in towards the thumb, as on the RH3), curl the little finger as the ring
   finger is curled in the pinch, deflate the ring finger (the paper's gait), then ease the swing
@@ -30,6 +31,8 @@ from hand.simulation import Pose
 
 PERIOD_S = 0.2
 SWING = "thumb.scaffold.2"
+ROLL = "thumb.scaffold.3"
+ROLL_ASSISTS = (0.0, 0.05, 0.1)  # the thumb's roll before the swing, tried in turn (`find_shift_path`)
 SWING_STEP = 0.03  # a control period's step, as the shift funnel's largest
 SHIFT_M = 0.01  # issue 14: at least 1 cm towards the little finger
 MAX_TILT_DEG = 15.0
@@ -119,19 +122,20 @@ def _shifted(motion_: CubeMotion) -> bool:
 
 
 def find_shift(width_m: float, inclination_deg: float = 0.0, max_swing: float = 0.6,
-               cube_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> float | None:
+               cube_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0), roll: float = 0.0) -> float | None:
     """The smallest swing (a multiple of the step, or of half a step) that shifts the cube 1 cm, or None.
 
     A narrow cube tilts about 1.3° per millimetre as it shifts, so the window between 1 cm and the
     judge's tilt can be narrower than one step moves it (1.2-1.5 mm): a step that passes 1 cm but tips
     the cube over the judge is taken again by half (a 3.25 cm cube: +10.0 mm at 13.8°, just short,
     then +11.1 mm at 15.8°). `cube_offset_m` moves the cube's start from where the operator pinches it
-    (to measure that choice).
+    (to measure that choice). `roll` turns the thumb about its own axis first (`ROLL`, 0: not at all).
     """
     scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, palm_inclination_deg=inclination_deg,
                                       cube_offset_m=cube_offset_m))
     try:
         start, actuation = scene.cube_pose(), scene.actuation()  # the grasp's
+        ramp_to(scene, actuation, ROLL, roll, SWING_STEP)
         i = scene.actuators.index(SWING)
         while actuation[i] + SWING_STEP <= max_swing + 1e-9:
             before, swing_before = scene.snapshot(), float(actuation[i])
@@ -156,10 +160,27 @@ def find_shift(width_m: float, inclination_deg: float = 0.0, max_swing: float = 
         scene.close()
 
 
+def find_shift_path(width_m: float, inclination_deg: float = 0.0) -> tuple[float, float] | None:
+    """(swing, roll): the swing alone if it shifts the cube (`find_shift`), else with the thumb rolled first.
+
+    The swing's push tips a narrow cube about 1.3° a millimetre; rolled a little first, the thumb tips it
+    less for the same shift (3.25 cm: 14.7° at +10.6 mm with no roll, 11.9° at +8.9 mm at 0.05), and a
+    2.8 cm cube at 270°, which no swing alone shifts 1 cm under 15° of tilt, shifts at 0.05
+    (`python scripts/open_loop_paths.py --inclination 270`). Every path the swing alone finds is kept.
+    """
+    for roll in ROLL_ASSISTS:
+        swing = find_shift(width_m, inclination_deg, roll=roll)
+        if swing is not None:
+            return swing, roll
+    return None
+
+
 def replay_shift_and_pass(width_m: float, swing: float, inclination_deg: float = 0.0, hold_s: float = 1.0,
                           cube_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0),
-                          pass_palm: float = PASS_PALM, pass_swing_ease: float = PASS_SWING_EASE) -> dict[str, object]:
-    """The found swing from a new grasp, held; then the pass to the little finger. Judged by the cube.
+                          pass_palm: float = PASS_PALM, pass_swing_ease: float = PASS_SWING_EASE,
+                          roll: float = 0.0) -> dict[str, object]:
+    """The found swing (after the found roll) from a new grasp, held; then the pass to the little finger.
+    Judged by the cube.
 
     The pass: the palm folds to `pass_palm`, the little finger curls as the ring finger is curled, the
     ring finger deflates (the gait), and the thumb eases its swing to `pass_swing_ease` of the shift's.
@@ -168,6 +189,7 @@ def replay_shift_and_pass(width_m: float, swing: float, inclination_deg: float =
                                       cube_offset_m=cube_offset_m))
     try:
         start, actuation = scene.cube_pose(), scene.actuation()  # the grasp's
+        ramp_to(scene, actuation, ROLL, roll, SWING_STEP)
         ramp_to(scene, actuation, SWING, swing, SWING_STEP)
         scene.advance(hold_s)
         shift = motion(scene, start)

@@ -1,7 +1,8 @@
 """Issue 14, item 5 (b)-(d): open-loop shift and pass paths, found and replayed, judged by the cube.
 
 For each width (default: the paper's 2.8, 4.5 and 6.0 cm) it searches the thumb's swing that shifts
-the pinched cube 1 cm towards the little finger (`hand/open_loop.py` says how), replays it in a
+the pinched cube 1 cm towards the little finger, after a little roll if the swing alone does not
+(`hand/open_loop.py` says how; the row's `roll`), replays it in a
 new scene, then passes the cube to the little finger by deflating the ring finger, the thumb easing
 its swing to `--pass-swing-ease` of the shift's once the little finger has it (1: held). One JSON
 line per width, in order; deterministic.
@@ -17,16 +18,18 @@ from functools import partial
 
 from cases import print_rows
 
-from hand.open_loop import PASS_SWING_EASE, find_shift, replay_shift_and_pass
+from hand.open_loop import PASS_SWING_EASE, ROLL_ASSISTS, find_shift_path, replay_shift_and_pass
 
 
 def path(width: float, inclination: float, ease: float) -> dict[str, object]:
-    swing = find_shift(width, inclination)
-    row: dict[str, object] = {"width_m": width, "inclination_deg": inclination, "swing": swing}
-    if swing is None:
-        row["shift"] = {"succeeded": False, "reason": "no swing up to 0.6 shifted it 1 cm, held and flat"}
+    found = find_shift_path(width, inclination)
+    swing, roll = found if found else (None, None)
+    row: dict[str, object] = {"width_m": width, "inclination_deg": inclination, "swing": swing, "roll": roll}
+    if found is None:
+        row["shift"] = {"succeeded": False, "reason": "no swing up to 0.6 shifted it 1 cm, held and flat, "
+                                                      f"after any of the rolls {list(ROLL_ASSISTS)}"}
     else:
-        row.update(replay_shift_and_pass(width, swing, inclination, pass_swing_ease=ease))
+        row.update(replay_shift_and_pass(width, swing, inclination, pass_swing_ease=ease, roll=roll))
     return row
 
 

@@ -331,6 +331,20 @@ def test_free_motion_lanes_follow_the_kinematic_tree_and_sampling_them_at_once_i
         assert moved.max() > 0.1  # the group really moved its sensors
 
 
+def test_where_the_swing_alone_tips_the_cube_over_a_little_roll_first_shifts_it():
+    """A 2.8 cm cube at 270°: no swing alone shifts it 1 cm under 15° of tilt; rolled 0.05 first, one does,
+    and the pass then puts it on the little finger. Judged by the cube, as item 5 asks."""
+    from hand.open_loop import find_shift, find_shift_path, replay_shift_and_pass
+
+    assert find_shift(0.028, 270.0) is None
+    found = find_shift_path(0.028, 270.0)
+    assert found is not None and found[1] > 0.0, found
+    result = replay_shift_and_pass(0.028, found[0], 270.0, roll=found[1])
+    shift, passed = result["shift"], result["pass"]
+    assert shift["succeeded"] and shift["dx_mm"] >= 10.0 and shift["tilt_deg"] < 15.0, shift
+    assert passed["succeeded"] and "little" in passed["contacts_n"] and "ring" not in passed["contacts_n"], passed
+
+
 @pytest.mark.parametrize("width_m", [0.028, 0.03, 0.034, 0.045, 0.06])
 def test_an_open_loop_swing_shifts_the_pinched_cube_a_centimetre_and_the_gait_passes_it_to_the_little_finger(width_m):
     """Issue 14, item 5 (b)-(d): the plant can do what the shift and gait funnels must learn, at the paper's
