@@ -14,11 +14,15 @@ import numpy as np
 
 
 class PlantFault(RuntimeError):
-    """The plant cannot go on (NaN, runaway velocity, deep penetration, object lost); `reason` says why."""
+    """The plant cannot go on (NaN, runaway velocity, deep penetration, object lost); `reason` says why.
 
-    def __init__(self, reason: str):
+    `demo_field` names the demonstration's field that caused it, when one did (e.g. "push_n": a push the
+    grasp gave way to), so that the executor can name the sequence file's field to change."""
+
+    def __init__(self, reason: str, demo_field: str | None = None):
         super().__init__(reason)
         self.reason = reason
+        self.demo_field = demo_field
 
 
 @runtime_checkable

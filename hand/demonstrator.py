@@ -90,7 +90,7 @@ def demonstrate(sim: HandSimulation, obj: str, demo: Demonstration) -> list[np.n
                 raise PlantFault(f"the grasp gave way under the operator's push of {demo.push_n:g} N along "
                                  f"{demo.axis}: the {obj} moved {travel * 1000:.0f} mm in {k * sim.dt_s:.2f} s, "
                                  f"past the {PUSH_TRAVEL_M * 1000:.0f} mm a pressing finger follows it; "
-                                 "demonstrate a smaller push_n")
+                                 "demonstrate a smaller push_n", demo_field="push_n")
             client.applyExternalForce(body, -1, list(palm.apply(axis * demo.push_n)),
                                       client.getBasePositionAndOrientation(body)[0], pb.WORLD_FRAME)
         sim.command(held)

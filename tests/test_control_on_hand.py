@@ -232,6 +232,21 @@ def test_demonstrated_shift_in_the_palm_grasp(free):
     assert moved[2] > -0.01  # never dropped
 
 
+def test_a_push_the_narrow_pinch_gives_way_to_fails_the_run_naming_the_field_to_change(calibration_cache, tmp_path):
+    """The clamp's 2 N push slips a 3.2 cm cube past the ring pad: exit 1 at once, and the reason names
+    skills.clamp.demo.push_n, not the cube's distance after the force had pushed it out of the world."""
+    from funnels.cli import main
+
+    report = tmp_path / "r.json"
+    code = main(["run", str(ROOT / "sequences" / "cube_reconfiguration.yaml"), "--no-live", "--fresh", "--frozen",
+                 "--report", str(report), "--cache", str(calibration_cache), "--set", "scene.cube_width_m=0.032"])
+    assert code == 1
+    written = json.loads(report.read_text())
+    assert written["status"] == "FAILURE" and written["ticks"] == 0
+    assert written["reason"].startswith("plant fault: during the demonstration of clamp: the grasp gave way")
+    assert written["reason"].endswith("(skills.clamp.demo.push_n)"), written["reason"]
+
+
 def test_a_demonstration_that_drops_the_cube_ends_the_run_as_a_failure_with_its_reason(calibration_cache, tmp_path):
     """Not a traceback: exit 1, a report and a log that say which demonstration lost the cube."""
     from funnels.cli import main

@@ -100,7 +100,8 @@ def prepare_memories(sequence: Sequence, rig: Rig, options: RunOptions, only: se
             try:
                 readings = rig.demonstrate(spec.demo)
             except PlantFault as fault:
-                raise PlantFault(f"during the demonstration of {name}: {fault.reason}") from fault
+                field = f" (skills.{name}.demo.{fault.demo_field})" if fault.demo_field else ""
+                raise PlantFault(f"during the demonstration of {name}: {fault.reason}{field}") from fault
             recorded.append(name)
             rig.restart()
         if memory is None:  # a new funnel: its normaliser from the calibration and its demonstration
