@@ -112,8 +112,8 @@ def main() -> None:
     parser.add_argument("--thumb-link-mm", type=float, default=None, help="length of each, mm (11)")
     parser.add_argument("--thumb-back-mm", type=float, default=0.0, help="the thumb's base nearer the wrist, mm")
     args = parser.parse_args()
-    spec = DEFAULT_HAND.with_thumb_tip(args.thumb_links, args.thumb_link_mm / 1000 if args.thumb_link_mm else None,
-                                       args.thumb_back_mm / 1000)
+    spec = DEFAULT_HAND.with_thumb(args.thumb_links, args.thumb_link_mm / 1000 if args.thumb_link_mm else None,
+                                   args.thumb_back_mm / 1000)
     sim = HandSimulation(spec, gravity=False)
     try:
         for finger in (f.name for f in sim.spec.fingers):

@@ -223,13 +223,13 @@ class HandSpec:
         fingers = tuple(replace(f, **changes) for f in self.fingers)
         return replace(self, fingers=fingers, thumb=replace(self.thumb, tip=replace(self.thumb.tip, **changes)))
 
-    def with_thumb_tip(self, links: int | None = None, link_length_m: float | None = None,
-                       back_m: float = 0.0) -> HandSpec:
-        """A copy whose thumb tip has `links` bend joints of `link_length_m`, its base `back_m` nearer the
-        wrist: a longer thumb, to measure it (docs/hand.md, "Thumb opposition")."""
+    def with_thumb(self, tip_links: int | None = None, tip_link_length_m: float | None = None,
+                   back_m: float = 0.0) -> HandSpec:
+        """A copy whose thumb tip has `tip_links` bend joints of `tip_link_length_m`, the thumb's base `back_m`
+        nearer the wrist: another thumb, to measure it before it is made (docs/hand.md, "Thumb opposition")."""
         tip = self.thumb.tip
-        tip = replace(tip, compartments=(links,) if links else tip.compartments,
-                      link_length_m=link_length_m or tip.link_length_m)
+        tip = replace(tip, compartments=(tip_links,) if tip_links else tip.compartments,
+                      link_length_m=tip_link_length_m or tip.link_length_m)
         x, y, z = self.thumb.mount_xyz
         return replace(self, thumb=replace(self.thumb, tip=tip, mount_xyz=(x, y - back_m, z)))
 

@@ -447,3 +447,16 @@ def test_funnels_scene_hold_prints_the_grasp_it_formed_and_whether_it_held(width
     assert summary["actuation"]["middle.proximal"] == middle
     touching = set(summary["contacts_n"])
     assert {"thumb", "ring"} <= touching and ("middle" in touching) == (width_m >= NARROW_PINCH_M), touching
+
+
+def test_another_thumb_is_a_copy_with_that_many_tip_joints_its_base_nearer_the_wrist():
+    """`HandSpec.with_thumb`, which `python -m hand.reach --thumb-links/--thumb-back-mm` measures: the copy is
+    another hand (its own calibration), and the hand itself is untouched."""
+    from hand.model import build_hand
+
+    longer = DEFAULT_HAND.with_thumb(tip_links=10, back_m=0.018)
+    tip = [j for j in build_hand(longer).joints if j.chain == "thumb" and j.kind == "bend"]
+    assert len(tip) == 10 and len([j for j in build_hand(DEFAULT_HAND).joints
+                                   if j.chain == "thumb" and j.kind == "bend"]) == 6
+    assert longer.thumb.mount_xyz[1] == pytest.approx(DEFAULT_HAND.thumb.mount_xyz[1] - 0.018)
+    assert longer.fingerprint() != DEFAULT_HAND.fingerprint() and DEFAULT_HAND.thumb.tip.compartments == (6,)
