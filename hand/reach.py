@@ -93,12 +93,13 @@ def thumb_reach(sim: HandSimulation, finger: str, generations: int = 40, seed: i
 
 
 def main() -> None:
-    """python -m hand.reach [--opposed C] [--thumb-links N] [--thumb-link-mm L] [--thumb-back-mm B]: the closest
-    thumb-to-fingertip pad opposition for every finger, as JSON.
+    """python -m hand.reach [--opposed C] [--thumb-links N] [--thumb-link-mm L] [--thumb-stiffness K]
+    [--thumb-back-mm B]: the closest thumb-to-fingertip pad opposition for every finger, as JSON.
 
     `--opposed 1` drops the facing condition (where the pad centres can meet at all, however the pads face).
-    `--thumb-links` and `--thumb-link-mm` measure a copy of the hand with another thumb tip (hand v2.3: 6 of 11 mm),
-    `--thumb-back-mm` with the thumb's base that much nearer the wrist.
+    `--thumb-links`, `--thumb-link-mm` and `--thumb-stiffness` measure a copy of the hand with another thumb tip
+    (hand v2.3: 6 joints of 11 mm, 0.30 N·m/rad each), `--thumb-back-mm` with the thumb's base that much nearer
+    the wrist.
     """
     import argparse
     import json
@@ -110,10 +111,11 @@ def main() -> None:
                         help="largest cosine between the pad normals (-0.5: at least 120° apart; 1: any)")
     parser.add_argument("--thumb-links", type=int, default=None, help="bend joints of the thumb tip (6)")
     parser.add_argument("--thumb-link-mm", type=float, default=None, help="length of each, mm (11)")
+    parser.add_argument("--thumb-stiffness", type=float, default=None, help="each tip joint's, N·m/rad (0.30)")
     parser.add_argument("--thumb-back-mm", type=float, default=0.0, help="the thumb's base nearer the wrist, mm")
     args = parser.parse_args()
     spec = DEFAULT_HAND.with_thumb(args.thumb_links, args.thumb_link_mm / 1000 if args.thumb_link_mm else None,
-                                   args.thumb_back_mm / 1000)
+                                   args.thumb_back_mm / 1000, args.thumb_stiffness)
     sim = HandSimulation(spec, gravity=False)
     try:
         for finger in (f.name for f in sim.spec.fingers):
@@ -123,6 +125,7 @@ def main() -> None:
                               "reached": r.distance_m < 0.002 and r.facing < args.opposed,
                               "thumb_tip": {"links": spec.thumb.tip.compartments[0],
                                             "link_mm": round(spec.thumb.tip.link_length_m * 1000, 2),
+                                            "stiffness_nm_per_rad": spec.thumb.tip.bend_stiffness_nm_per_rad,
                                             "back_mm": args.thumb_back_mm},
                               "actuation": r.actuation}))
     finally:
