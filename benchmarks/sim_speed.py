@@ -1,7 +1,7 @@
 """Real-time factor of the cube scene: the cube held, all 16 actuators active and moving.
 
 Prints one JSON line. Options override the spec's integration settings, to compare them:
-    python benchmarks/sim_speed.py [--hz 240] [--iterations 20] [--seconds 10]
+    python benchmarks/sim_speed.py [--hz 240] [--iterations 20] [--seconds 10] [--world-scale 20]
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ def main() -> None:
     parser.add_argument("--hz", type=float, default=DEFAULT_HAND.integration.physics_hz)
     parser.add_argument("--iterations", type=int, default=DEFAULT_HAND.integration.solver_iterations)
     parser.add_argument("--seconds", type=float, default=10.0)
+    parser.add_argument("--world-scale", type=float, default=1.0, help="PyBullet's lengths this many times the hand's")
     args = parser.parse_args()
     integration = DEFAULT_HAND.integration
     scale = (integration.physics_hz / args.hz) ** 2  # keep h·ω_max constant
@@ -29,7 +30,7 @@ def main() -> None:
         integration, physics_hz=args.hz, solver_iterations=args.iterations,
         inertia_floor_kgm2=integration.inertia_floor_kgm2 * scale,
         joint_damping_nms_per_rad=integration.joint_damping_nms_per_rad * scale))
-    sim = CubeScene(CubeSceneConfig(), spec)
+    sim = CubeScene(CubeSceneConfig(), spec, world_scale=args.world_scale)
     base = initial_actuation_vector(spec, sim.config.actuation)
     rng = np.random.default_rng(0)
     start = sim.cube_pose().position_m
@@ -47,6 +48,7 @@ def main() -> None:
         "real_time_factor": round(n_periods * period / wall, 2),
         "physics_hz": args.hz,
         "solver_iterations": args.iterations,
+        "world_scale": args.world_scale,
         "steps_per_s": round((sim.steps - steps0) / wall),
         "us_per_step": round(wall / (sim.steps - steps0) * 1e6, 1),
         "links": sim.client.getNumJoints(sim.hand) + 1,

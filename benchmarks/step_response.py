@@ -11,6 +11,7 @@ control period, and whether the change ever went the wrong way first (a sign rev
         [--hz 480 --floor 6.25e-6 --damping 0.001 --angular-damping 12 --valve 0.1]   (to compare settings)
         [--twist-stiffness 0.06 --twist-decay 120]   (hand v2.2's twist knots; docs/hand.md, "v2.3")
         [--valve-ramp 0.08]   (the valves' flow builds up over 80 ms for the steps; the grasp is formed as always)
+        [--world-scale 20]   (the same hand in a world 20 times larger, as SoMo runs Bullet)
         [--trace ACTUATOR SENSOR]...   (instead of the table: how that sensor moves, every 10 ms)
 """
 
@@ -71,22 +72,23 @@ def judge(change: np.ndarray, span: np.ndarray) -> list[tuple[int, float, bool]]
     return out
 
 
-def scenes(conditions: list[str], spec: HandSpec) -> Iterator[tuple[str, HandSimulation, np.ndarray]]:
+def scenes(conditions: list[str], spec: HandSpec,
+           world_scale: float = 1.0) -> Iterator[tuple[str, HandSimulation, np.ndarray]]:
     if "free" in conditions:
-        sim = HandSimulation(spec, gravity=True)
+        sim = HandSimulation(spec, gravity=True, world_scale=world_scale)
         yield "free", sim, np.full(len(spec.actuators), 0.3)
         sim.close()
     if "clamp" in conditions:
-        scene = CubeScene(CubeSceneConfig(grasp="pinch"), spec)
+        scene = CubeScene(CubeSceneConfig(grasp="pinch"), spec, world_scale=world_scale)
         yield "clamp", scene, initial_actuation_vector(spec, scene.config.actuation)
         scene.close()
 
 
 def trace(spec: HandSpec, conditions: list[str], steps: list[float], pairs: list[list[str]],
-          valve_ramp_s: float = 0.0) -> None:
+          valve_ramp_s: float = 0.0, world_scale: float = 1.0) -> None:
     """Print each (actuator, sensor) pair's response, sample by sample; the last line is JSON."""
     traces: dict[str, dict[str, object]] = {}
-    for condition, sim, base in scenes(conditions, spec):
+    for condition, sim, base in scenes(conditions, spec, world_scale):
         span = nominal_ranges(spec, sim.model)
         for actuator, sensor in pairs:
             k = spec.sensors.index(sensor)
@@ -115,6 +117,8 @@ def main() -> None:
                         help="the twist knots' velocity decay, 1/s")
     parser.add_argument("--valve-ramp", type=float, default=0.0,
                         help="the valves' flow builds up over this long, s (0: at once, as the hand runs)")
+    parser.add_argument("--world-scale", type=float, default=1.0,
+                        help="PyBullet's lengths this many times the hand's (forces ×X, torques and inertias ×X²)")
     parser.add_argument("--trace", nargs=2, action="append", metavar=("ACTUATOR", "SENSOR"),
                         help="instead of the table: the sensor's change after each step of the actuator, every "
                              f"{SAMPLE_S * 1000:.0f} ms for 0.25 s, as fractions of its settled change (repeatable)")
@@ -128,13 +132,13 @@ def main() -> None:
                                        velocity_decay_twist_per_s=args.twist_decay))
     names = spec.sensors
     if args.trace:
-        trace(spec, args.conditions, args.steps, args.trace, args.valve_ramp)
+        trace(spec, args.conditions, args.steps, args.trace, args.valve_ramp, args.world_scale)
         return
     t0 = time.perf_counter()
     worst, reversals, judged = 1.0, [], 0
     print(f"{'condition':<7} {'actuator':<18} {'step':>5}  {'sensors':>7}  {'min fraction':>12}  worst sensor"
           f"{'':<14} reversals")
-    for condition, sim, base in scenes(args.conditions, spec):
+    for condition, sim, base in scenes(args.conditions, spec, args.world_scale):
         span = nominal_ranges(spec, sim.model)
         for i, step, change in responses(sim, base, args.steps, list(range(len(spec.actuators))), args.valve_ramp):
             rows = judge(change, span)
@@ -153,7 +157,7 @@ def main() -> None:
                       "physics_hz": args.hz, "inertia_floor_kgm2": args.floor, "joint_damping": args.damping,
                       "angular_damping": args.angular_damping, "valve_full_fill_s": args.valve,
                       "twist_stiffness": args.twist_stiffness, "twist_decay": args.twist_decay,
-                      "valve_ramp_s": args.valve_ramp,
+                      "valve_ramp_s": args.valve_ramp, "world_scale": args.world_scale,
                       "wall_s": round(time.perf_counter() - t0, 1)}))
 
 

@@ -74,7 +74,7 @@ def demonstrate(sim: HandSimulation, obj: str, demo: Demonstration) -> list[np.n
         position, orientation = sim.palm_to_world(start.position_m, start.rotation)
         grip = client.createConstraint(body, -1, -1, -1, pb.JOINT_FIXED, [0, 0, 0], [0, 0, 0], position,
                                        childFrameOrientation=orientation)
-        client.changeConstraint(grip, position, orientation, maxForce=demo.grip_force_n)
+        client.changeConstraint(grip, position, orientation, maxForce=demo.grip_force_n * sim.world_scale)
     _, palm = sim.palm_pose_world()
     n_hold = round(demo.settle_s / sim.dt_s)
     for k in range(1, n_steps + n_hold + 1):
@@ -83,7 +83,8 @@ def demonstrate(sim: HandSimulation, obj: str, demo: Demonstration) -> list[np.n
             position_m = start.position_m + axis * demo.translate_m * s
             rotation = Rotation.from_rotvec(axis * np.radians(demo.rotate_deg) * s) * start.rotation
             world_position, world_orientation = sim.palm_to_world(position_m, rotation)
-            client.changeConstraint(grip, world_position, world_orientation, maxForce=demo.grip_force_n)
+            client.changeConstraint(grip, world_position, world_orientation,
+                                    maxForce=demo.grip_force_n * sim.world_scale)
         else:
             travel = float((sim.object_pose(obj).position_m - start.position_m) @ axis) * np.sign(demo.push_n)
             if travel > PUSH_TRAVEL_M:
@@ -91,7 +92,7 @@ def demonstrate(sim: HandSimulation, obj: str, demo: Demonstration) -> list[np.n
                                  f"{demo.axis}: the {obj} moved {travel * 1000:.0f} mm in {k * sim.dt_s:.2f} s, "
                                  f"past the {PUSH_TRAVEL_M * 1000:.0f} mm a pressing finger follows it; "
                                  "demonstrate a smaller push_n", demo_field="push_n")
-            client.applyExternalForce(body, -1, list(palm.apply(axis * demo.push_n)),
+            client.applyExternalForce(body, -1, list(palm.apply(axis * demo.push_n * sim.world_scale)),
                                       client.getBasePositionAndOrientation(body)[0], pb.WORLD_FRAME)
         sim.command(held)
         sim.step()

@@ -57,10 +57,15 @@ class HandModel:
 
 
 class _UrdfWriter:
-    """Accumulates links and joints; keeps the XML in one place."""
+    """Accumulates links and joints; keeps the XML in one place.
 
-    def __init__(self, spec: HandSpec):
+    `scale` is the world's length scale in PyBullet (`HandSimulation.world_scale`): every length written
+    is multiplied by it and every inertia by its square; masses stay. The joint table and the chambers
+    keep the hand's own units."""
+
+    def __init__(self, spec: HandSpec, scale: float = 1.0):
         self.spec = spec
+        self.scale = scale
         self.parts: list[str] = []
         self.joints: list[JointInfo] = []
         self.link_groups: dict[str, str] = {}
@@ -79,6 +84,11 @@ class _UrdfWriter:
                 max(mass * (sx**2 + sz**2) / 12, floor_kgm2),
                 max(mass * (sx**2 + sy**2) / 12, floor_kgm2),
             )
+        x = self.scale
+        inertia = tuple(i * x * x for i in inertia)
+        centre = tuple(v * x for v in centre)
+        box = None if box is None else tuple(v * x for v in box)
+        capsule_radius = None if capsule_radius is None else capsule_radius * x
         xyz = " ".join(f"{v:.6g}" for v in centre)
         text = [f'<link name="{name}"><inertial><origin xyz="{xyz}"/><mass value="{mass:.6g}"/>'
                 f'<inertia ixx="{inertia[0]:.6g}" iyy="{inertia[1]:.6g}" izz="{inertia[2]:.6g}" '
@@ -101,7 +111,7 @@ class _UrdfWriter:
               xyz: tuple[float, float, float] = (0.0, 0.0, 0.0),
               rpy: tuple[float, float, float] = (0.0, 0.0, 0.0),
               axis: tuple[float, float, float] = (1.0, 0.0, 0.0)) -> None:
-        origin = (f'<origin xyz="{" ".join(f"{v:.6g}" for v in xyz)}" '
+        origin = (f'<origin xyz="{" ".join(f"{v * self.scale:.6g}" for v in xyz)}" '
                   f'rpy="{" ".join(f"{v:.8g}" for v in rpy)}"/>')
         if info is None:
             self.parts.append(f'<joint name="{name}" type="fixed"><parent link="{parent}"/>'
@@ -146,9 +156,9 @@ class _UrdfWriter:
         self.joint(info, bellows.name, parent, child, xyz, rpy, bellows.axis)
 
 
-def build_hand(spec: HandSpec) -> HandModel:
-    """The URDF text, the joint table (in PyBullet's joint order) and the chamber layout."""
-    w = _UrdfWriter(spec)
+def build_hand(spec: HandSpec, scale: float = 1.0) -> HandModel:
+    """The URDF text (lengths × `scale`), the joint table (in PyBullet's joint order) and the chamber layout."""
+    w = _UrdfWriter(spec, scale)
     # The root is the wrist: a fixed joint to the palm carries the force/torque sensor.
     w.link("wrist", "wrist", 0.05, None, floor=False)
     sx, sy, sz = spec.palm_size_m

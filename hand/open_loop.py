@@ -93,11 +93,12 @@ def grip(scene: CubeScene) -> dict[str, dict[str, object]]:
     _, palm = scene.palm_pose_world()
     centre = np.array(client.getBasePositionAndOrientation(body)[0])
     sums: dict[str, list] = {}  # group → [normal force, force-weighted point, friction]
+    x = scene.world_scale  # PyBullet's lengths and forces are x times the hand's
     for point in client.getContactPoints(bodyA=body, bodyB=scene.hand):
         total = sums.setdefault(scene.link_group[point[4]], [0.0, np.zeros(3), np.zeros(3)])
-        total[0] += point[9]
-        total[1] += point[9] * (np.array(point[5]) - centre)
-        total[2] += point[10] * np.array(point[11]) + point[12] * np.array(point[13])  # on the cube (body A)
+        total[0] += point[9] / x
+        total[1] += point[9] / x * (np.array(point[5]) - centre) / x
+        total[2] += (point[10] * np.array(point[11]) + point[12] * np.array(point[13])) / x  # on the cube (body A)
     out = {}
     for group, (normal_n, moment, friction) in sorted(sums.items()):
         at = moment / normal_n if normal_n > 0 else moment

@@ -133,10 +133,10 @@ class CubeScene(HandSimulation):
     """The hand holding a cube; `reset` forms the grasp again, deterministically for a seed."""
 
     def __init__(self, config: CubeSceneConfig = CubeSceneConfig(), spec: HandSpec = DEFAULT_HAND,
-                 seed: int | None = 0):
+                 seed: int | None = 0, world_scale: float = 1.0):
         self.start_pose: Pose | None = None  # where the formed grasp holds the cube
         super().__init__(spec, config.palm_inclination_deg, gravity=True,
-                         sensor_noise_std=config.sensor_noise_std, seed=seed)
+                         sensor_noise_std=config.sensor_noise_std, seed=seed, world_scale=world_scale)
         self.config = config
         for name in config.disabled_actuators:
             self.disable(name)
@@ -169,7 +169,7 @@ class CubeScene(HandSimulation):
         if self.config.grasp == "pinch":
             body = self.objects[CUBE]
             position, orientation = self.client.getBasePositionAndOrientation(body)
-            self.client.setGravity(0.0, 0.0, 0.0)
+            self.set_gravity_world(np.zeros(3))
             for _ in range(round(close_s / self.dt_s)):
                 self.step()
                 self.client.resetBasePositionAndOrientation(body, position, orientation)
@@ -177,7 +177,7 @@ class CubeScene(HandSimulation):
         else:
             self.set_gravity_palm(np.array([0.0, 0.0, -9.81]))
             self.advance(close_s)
-        self.client.setGravity(0.0, 0.0, -9.81)
+        self.set_gravity_world(np.array([0.0, 0.0, -9.81]))
         self.advance(settle_s)
         self.time_s = 0.0
         self.start_pose = self.object_pose(CUBE)

@@ -4,6 +4,12 @@ One `HandSimulation` owns one PyBullet client in DIRECT mode. Every physics sub-
 all joint angles and velocities, computes chamber torques (`hand/pneumatics.py`) minus the joints'
 springs and dampers, and applies them in one `setJointMotorControlArray` call; no PyBullet motor
 holds a joint. The valves move the air masses at a bounded rate between sub-steps.
+
+`world_scale` X runs the same hand in a world X times larger, as SoMo does (Bullet prefers sizes
+above 0.1 m): inside PyBullet every length is X times longer, forces X and torques and inertias X²
+times larger, masses and times unchanged, so the motion is the same in the hand's own units. Every
+method here takes and returns the hand's units (metres, newtons); only what is handed to PyBullet is
+scaled (issue 14, item 1: `benchmarks/step_response.py --world-scale`).
 """
 
 from __future__ import annotations
@@ -60,9 +66,10 @@ class HandSimulation:
 
     def __init__(self, spec: HandSpec = DEFAULT_HAND, palm_inclination_deg: float = 0.0,
                  gravity: bool = True, sensor_noise_std: float = 0.0, seed: int | None = 0,
-                 hand_collisions: bool = True):
+                 hand_collisions: bool = True, world_scale: float = 1.0):
         self.spec = spec
-        self.model: HandModel = build_hand(spec)
+        self.world_scale = float(world_scale)
+        self.model: HandModel = build_hand(spec, self.world_scale)
         self.actuators = spec.actuators
         self.sensors = spec.sensors
         self.palm_inclination_deg = float(palm_inclination_deg) % 360.0
@@ -97,9 +104,9 @@ class HandSimulation:
         c.resetSimulation()
         c.setPhysicsEngineParameter(fixedTimeStep=self.dt_s, numSolverIterations=spec.integration.solver_iterations,
                                     deterministicOverlappingPairs=1, numSubSteps=0)
-        c.setGravity(0.0, 0.0, -9.81 if self.gravity else 0.0)
+        self.set_gravity_world(np.array([0.0, 0.0, -9.81 if self.gravity else 0.0]))
         position, orientation = self.mount_pose()
-        self.hand = c.loadURDF(self._urdf_path, list(position), list(orientation.as_quat()),
+        self.hand = c.loadURDF(self._urdf_path, list(position * self.world_scale), list(orientation.as_quat()),
                                useFixedBase=self.fixed_base, flags=pb.URDF_USE_INERTIA_FROM_FILE)
         names = {c.getJointInfo(self.hand, i)[1].decode(): i for i in range(c.getNumJoints(self.hand))}
         self._joint_ids = [names[j.name] for j in self.model.joints]
@@ -122,7 +129,8 @@ class HandSimulation:
             fingers = m.lateral_friction if self.finger_friction is None else self.finger_friction
             friction = m.palm_friction if self.link_group[link] in ("palm", "wrist") else fingers
             c.changeDynamics(self.hand, link, lateralFriction=friction,
-                             spinningFriction=m.spinning_friction, rollingFriction=m.rolling_friction,
+                             spinningFriction=m.spinning_friction * self.world_scale,  # a length
+                             rollingFriction=m.rolling_friction * self.world_scale,
                              restitution=0.0, contactStiffness=m.contact_stiffness_n_per_m,
                              contactDamping=m.contact_damping_ns_per_m, frictionAnchor=True)
             # The hand's links never collide with each other; filtering by group in the broadphase
@@ -149,13 +157,14 @@ class HandSimulation:
                 colour: tuple[float, float, float, float] = (0.2, 0.45, 0.85, 1.0)) -> int:
         """A box object placed in the palm frame."""
         c, m = self.client, self.spec.materials
-        half = [s / 2 for s in size_m]
+        half = [s / 2 * self.world_scale for s in size_m]
         shape = c.createCollisionShape(pb.GEOM_BOX, halfExtents=half)
         visual = c.createVisualShape(pb.GEOM_BOX, halfExtents=half, rgbaColor=colour)
         position, orientation = self.palm_to_world(position_palm_m, rotation_palm or Rotation.identity())
         body = c.createMultiBody(mass_kg, shape, visual, position, orientation)
-        c.changeDynamics(body, -1, lateralFriction=m.object_friction, spinningFriction=m.spinning_friction,
-                         rollingFriction=m.rolling_friction, restitution=0.0, frictionAnchor=True,
+        c.changeDynamics(body, -1, lateralFriction=m.object_friction,
+                         spinningFriction=m.spinning_friction * self.world_scale,
+                         rollingFriction=m.rolling_friction * self.world_scale, restitution=0.0, frictionAnchor=True,
                          linearDamping=0.04, angularDamping=0.04)
         c.setCollisionFilterGroupMask(body, -1, OBJECT_GROUP, HAND_GROUP | OBJECT_GROUP | WORLD_GROUP)
         self.objects[name] = body
@@ -254,6 +263,8 @@ class HandSimulation:
                                              omega[:, None].tolist())
         torque = (self.model.layout.joint_torques(self.valves.air_mass_kg, theta)
                   - self._stiffness * theta - self._damping * omega)
+        if self.world_scale != 1.0:
+            torque = torque * self.world_scale**2
         self.client.setJointMotorControlArray(self.hand, self._joint_ids, pb.TORQUE_CONTROL, forces=torque)
         self.client.stepSimulation()
         self.valves.step(self.dt_s)
@@ -265,8 +276,9 @@ class HandSimulation:
         self.client.performCollisionDetection()  # contacts of the present state, not the last step's
         for name, body in self.objects.items():
             for point in self.client.getContactPoints(bodyA=body):
-                if point[8] < -limit:
-                    raise PlantFault(f"deep penetration: {name} {-point[8] * 1000:.1f} mm into "
+                depth = -point[8] / self.world_scale
+                if depth > limit:
+                    raise PlantFault(f"deep penetration: {name} {depth * 1000:.1f} mm into "
                                      f"{self.link_group.get(point[4], 'body') if point[2] == self.hand else 'body'}")
 
     # ----------------------------------------------------------------- what only a simulator knows
@@ -300,37 +312,44 @@ class HandSimulation:
         if self.fixed_base:
             return self.mount_pose()
         position, quat = self.client.getBasePositionAndOrientation(self.hand)
-        return np.array(position), Rotation.from_quat(quat)
+        return np.array(position) / self.world_scale, Rotation.from_quat(quat)
 
     def palm_to_world(self, position_m: np.ndarray, rotation: Rotation) -> tuple[list[float], list[float]]:
+        """A pose in the palm frame as PyBullet's world has it (lengths × `world_scale`)."""
         origin, palm = self.palm_pose_world()
-        return list(origin + palm.apply(position_m)), list((palm * rotation).as_quat())
+        return list((origin + palm.apply(position_m)) * self.world_scale), list((palm * rotation).as_quat())
+
+    def set_gravity_world(self, gravity: np.ndarray) -> None:
+        """Gravity (m/s²) in the world frame; PyBullet's is `world_scale` times larger."""
+        self.client.setGravity(*(np.asarray(gravity, float) * self.world_scale))
 
     def set_gravity_palm(self, gravity_palm: np.ndarray) -> None:
         """Gravity given in the palm frame (scene set-up)."""
-        self.client.setGravity(*palm_orientation(self.palm_inclination_deg).apply(gravity_palm))
+        self.set_gravity_world(palm_orientation(self.palm_inclination_deg).apply(gravity_palm))
 
     def object_world_position(self, name: str) -> np.ndarray:
         """The object's centre in the world frame (z is up, against gravity)."""
-        return np.array(self.client.getBasePositionAndOrientation(self.objects[name])[0])
+        return np.array(self.client.getBasePositionAndOrientation(self.objects[name])[0]) / self.world_scale
 
     def object_pose(self, name: str) -> Pose:
         """The object's pose in the palm frame."""
         position, quat = self.client.getBasePositionAndOrientation(self.objects[name])
         origin, palm = self.palm_pose_world()
-        return Pose(palm.inv().apply(np.array(position) - origin), palm.inv() * Rotation.from_quat(quat))
+        return Pose(palm.inv().apply(np.array(position) / self.world_scale - origin),
+                    palm.inv() * Rotation.from_quat(quat))
 
     def contacts(self, name: str) -> dict[str, float]:
         """Total normal force (N) between the object and each finger group that touches it."""
         forces: dict[str, float] = {}
         for point in self.client.getContactPoints(bodyA=self.objects[name], bodyB=self.hand):
             group = self.link_group[point[4]]
-            forces[group] = forces.get(group, 0.0) + point[9]
+            forces[group] = forces.get(group, 0.0) + point[9] / self.world_scale
         return forces
 
     def wrist_wrench(self) -> np.ndarray:
         """Force (N) and torque (N·m) in the wrist's fixed joint, in the palm frame."""
-        return np.array(self.client.getJointState(self.hand, self._ft_joint)[2])
+        wrench = np.array(self.client.getJointState(self.hand, self._ft_joint)[2])
+        return wrench / np.repeat([self.world_scale, self.world_scale**2], 3)
 
     def pressures_pa(self) -> np.ndarray:
         theta, _ = self.joint_state()

@@ -180,7 +180,7 @@ def couple_on_cube(scene: CubeScene) -> Callable[[float, float], None]:
     body, normal = scene.objects[CUBE], palm.apply([0.0, 0.0, 1.0])
 
     def apply(seconds: float, torque: float) -> None:
-        world_torque = list(normal * torque)
+        world_torque = list(normal * torque * scene.world_scale**2)
         for _ in range(max(1, round(seconds / scene.dt_s))):
             scene.client.applyExternalTorque(body, -1, world_torque, pb.WORLD_FRAME)
             scene.step()

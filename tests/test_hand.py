@@ -460,3 +460,30 @@ def test_another_thumb_is_a_copy_with_that_many_tip_joints_its_base_nearer_the_w
                                    if j.chain == "thumb" and j.kind == "bend"]) == 6
     assert longer.thumb.mount_xyz[1] == pytest.approx(DEFAULT_HAND.thumb.mount_xyz[1] - 0.018)
     assert longer.fingerprint() != DEFAULT_HAND.fingerprint() and DEFAULT_HAND.thumb.tip.compartments == (6,)
+
+
+def test_a_world_twenty_times_larger_holds_the_same_hand_in_the_same_poses():
+    """`world_scale` (SoMo's way, issue 14 item 1): lengths ×20 in PyBullet, forces ×20, torques and inertias
+    ×400. Free motion is then the same to rounding, and the pinch forms where it does at 1, with the same
+    forces, read back in the hand's units."""
+    readings, held = {}, {}
+    for scale in (1.0, 20.0):
+        sim = HandSimulation(world_scale=scale)
+        sim.command(np.full(len(sim.actuators), 0.3))
+        sim.advance(1.0)
+        readings[scale] = sim.read()
+        sim.close()
+        scene = CubeScene(CubeSceneConfig(grasp="pinch"), world_scale=scale)
+        start = scene.cube_pose().position_m
+        scene.advance(1.0)
+        held[scale] = (start, scene.cube_pose().position_m, scene.contacts(CUBE), scene.wrist_wrench())
+        scene.close()
+    np.testing.assert_allclose(readings[20.0], readings[1.0], atol=1e-9)
+    (start1, end1, contacts1, wrench1), (start20, end20, contacts20, wrench20) = held[1.0], held[20.0]
+    assert np.linalg.norm(start20 - start1) < 0.001  # formed where it is at 1
+    assert np.linalg.norm(end20 - start20) < 0.0005 and np.linalg.norm(end1 - start1) < 0.0005  # and held
+    assert set(contacts20) == set(contacts1) == {"thumb", "middle", "ring"}
+    for finger, force in contacts1.items():
+        assert abs(contacts20[finger] - force) < 0.1 * force, (contacts1, contacts20)
+    # the wrist carries the hand's and the cube's weight in newtons, not 20 times it
+    assert abs(wrench20[2] - wrench1[2]) < 0.01 * abs(wrench1[2]), (wrench1, wrench20)
