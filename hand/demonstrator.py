@@ -88,8 +88,8 @@ def demonstrate(sim: HandSimulation, obj: str, demo: Demonstration) -> list[np.n
         else:
             travel = float((sim.object_pose(obj).position_m - start.position_m) @ axis) * np.sign(demo.push_n)
             if travel > PUSH_TRAVEL_M:
-                raise PlantFault(f"the grasp gave way under the operator's push of {demo.push_n:g} N along "
-                                 f"{demo.axis}: the {obj} moved {travel * 1000:.0f} mm in {k * sim.dt_s:.2f} s, "
+                raise PlantFault(f"object lost: the grasp gave way under the operator's push of {demo.push_n:g} N "
+                                 f"along {demo.axis}: the {obj} moved {travel * 1000:.0f} mm in {k * sim.dt_s:.2f} s, "
                                  f"past the {PUSH_TRAVEL_M * 1000:.0f} mm a pressing finger follows it; "
                                  "demonstrate a smaller push_n", demo_field="push_n")
             client.applyExternalForce(body, -1, list(palm.apply(axis * demo.push_n * sim.world_scale)),

@@ -243,7 +243,8 @@ def test_a_push_the_narrow_pinch_gives_way_to_fails_the_run_naming_the_field_to_
     assert code == 1
     written = json.loads(report.read_text())
     assert written["status"] == "FAILURE" and written["ticks"] == 0
-    assert written["reason"].startswith("plant fault: during the demonstration of clamp: the grasp gave way")
+    assert written["reason"].startswith(
+        "plant fault: during the demonstration of clamp: object lost: the grasp gave way"), written["reason"]
     assert written["reason"].endswith("(skills.clamp.demo.push_n)"), written["reason"]
 
 
