@@ -92,8 +92,7 @@ def demonstrate(sim: HandSimulation, obj: str, demo: Demonstration) -> list[np.n
                                  f"along {demo.axis}: the {obj} moved {travel * 1000:.0f} mm in {k * sim.dt_s:.2f} s, "
                                  f"past the {PUSH_TRAVEL_M * 1000:.0f} mm a pressing finger follows it; "
                                  "demonstrate a smaller push_n", demo_field="push_n")
-            client.applyExternalForce(body, -1, list(palm.apply(axis * demo.push_n * sim.world_scale)),
-                                      client.getBasePositionAndOrientation(body)[0], pb.WORLD_FRAME)
+            sim.push_object(obj, palm.apply(axis * demo.push_n))
         sim.command(held)
         sim.step()
         if k % every == 0 or k == n_steps + n_hold:

@@ -327,6 +327,17 @@ class HandSimulation:
         """Gravity given in the palm frame (scene set-up)."""
         self.set_gravity_world(palm_orientation(self.palm_inclination_deg).apply(gravity_palm))
 
+    def push_object(self, name: str, force_world_n: np.ndarray) -> None:
+        """A force (N, world frame) through the object's centre for the next physics step (PyBullet clears it)."""
+        body = self.objects[name]
+        self.client.applyExternalForce(body, -1, list(np.asarray(force_world_n, float) * self.world_scale),
+                                       self.client.getBasePositionAndOrientation(body)[0], pb.WORLD_FRAME)
+
+    def twist_object(self, name: str, torque_world_nm: np.ndarray) -> None:
+        """A torque (N·m, world frame) on the object for the next physics step (PyBullet clears it)."""
+        self.client.applyExternalTorque(self.objects[name], -1,
+                                        list(np.asarray(torque_world_nm, float) * self.world_scale**2), pb.WORLD_FRAME)
+
     def object_world_position(self, name: str) -> np.ndarray:
         """The object's centre in the world frame (z is up, against gravity)."""
         return np.array(self.client.getBasePositionAndOrientation(self.objects[name])[0]) / self.world_scale

@@ -18,7 +18,6 @@ import numpy as np
 
 from funnels.plant import PlantFault
 from funnels.tree.rig import turn_figures_deg
-from hand.bullet import pb
 from hand.open_loop import SWING, CubeMotion, grip, motion, ramp_to
 from hand.scenes import CUBE, PLASTIC_DENSITY_KG_M3, CubeScene, CubeSceneConfig, grasp_actuation
 from hand.spec import DEFAULT_HAND, HandSpec
@@ -177,12 +176,11 @@ def couple_on_cube(scene: CubeScene) -> Callable[[float, float], None]:
     outcome here, not a fault, so the scene is stepped, not advanced.
     """
     _, palm = scene.palm_pose_world()
-    body, normal = scene.objects[CUBE], palm.apply([0.0, 0.0, 1.0])
+    normal = palm.apply([0.0, 0.0, 1.0])
 
     def apply(seconds: float, torque: float) -> None:
-        world_torque = list(normal * torque * scene.world_scale**2)
         for _ in range(max(1, round(seconds / scene.dt_s))):
-            scene.client.applyExternalTorque(body, -1, world_torque, pb.WORLD_FRAME)
+            scene.twist_object(CUBE, normal * torque)
             scene.step()
 
     return apply
