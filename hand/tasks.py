@@ -10,10 +10,10 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import Field
+from pydantic import AfterValidator, Field
 from scipy.spatial.transform import Rotation
 
 from funnels.controller import Deformation
@@ -23,6 +23,15 @@ from funnels.tree.loader import did_you_mean
 from funnels.tree.rig import Rig
 from funnels.tree.schema import Demo, Fraction, SceneBase
 from hand.spec import DEFAULT_HAND
+
+
+def _in_one_turn(deg: float) -> float:
+    """Any angle is a palm inclination: -90 and 450 are the palm at 270 and 90 degrees, and are kept as those."""
+    turned = deg % 360.0
+    return 0.0 if turned >= 360.0 else turned  # -1e-20 % 360 rounds to 360.0
+
+
+Angle = Annotated[float, Field(allow_inf_nan=False), AfterValidator(_in_one_turn)]
 
 SEED_EFFECT = ("seed 0 is the scene as written; any other seed moves the object's start by up to "
                "±start_jitter_m in x and y (the palm's axes for the cube, the table's for the table; uniform, "
@@ -34,7 +43,8 @@ class CubeScene(SceneBase):
 
     task: Literal["cube"] = "cube"
     cube_width_m: float = Field(0.045, ge=0.02, le=0.07, description="cube edge length")
-    palm_inclination_deg: float = Field(0.0, ge=0.0, lt=360.0, description="rotation about the forearm axis")
+    palm_inclination_deg: Angle = Field(0.0, description="rotation about the forearm axis, degrees (any angle; "
+                                        "kept modulo 360)")
     cube_offset_m: tuple[float, float, float] = Field((0.0, 0.0, 0.0), description="the cube's start, moved "
                                                       "in the palm frame")
     cube_yaw_deg: float = Field(0.0, ge=-45.0, le=45.0, description="the cube's start, turned about the palm normal")

@@ -87,6 +87,34 @@ def test_a_set_error_names_the_set_argument_not_the_files_line():
     assert raised.value.errors[0].startswith("--set skills.shift.threshold=-1: skills.shift.threshold:")
 
 
+@pytest.mark.parametrize(("written", "kept"), [(-90.0, 270.0), (450.0, 90.0), (-720.0, 0.0), (359.5, 359.5),
+                                               (-1e-20, 0.0)])
+def test_any_palm_inclination_is_an_angle_kept_modulo_one_turn(written, kept):
+    sequence = load_sequence(ROOT / "sequences" / "shift.yaml", [f"scene.palm_inclination_deg={written}"])
+    assert sequence.head.scene.palm_inclination_deg == pytest.approx(kept)
+    assert 0.0 <= sequence.head.scene.palm_inclination_deg < 360.0
+
+
+@pytest.mark.parametrize("written", ["nan", "inf", "-inf", "up"])
+def test_a_palm_inclination_that_is_no_angle_exits_2_naming_the_field(written, capsys):
+    shift = str(ROOT / "sequences" / "shift.yaml")
+    assert main(["validate", shift, "--set", f"scene.palm_inclination_deg={written}"]) == 2
+    assert f"--set scene.palm_inclination_deg={written}: scene.palm_inclination_deg:" in capsys.readouterr().err
+
+
+def test_a_negative_inclination_puts_gravity_where_its_angle_in_one_turn_does():
+    from hand.simulation import HandSimulation
+
+    sims = [HandSimulation(palm_inclination_deg=d) for d in (-90.0, 270.0)]
+    try:
+        frames = [s.palm_pose_world()[1].inv().apply([0.0, 0.0, -9.81]) for s in sims]
+        assert np.allclose(frames[0], frames[1], atol=1e-12)
+        assert abs(frames[0][2]) < 1e-9  # the palm on its side: gravity along the palm, not into it
+    finally:
+        for s in sims:
+            s.close()
+
+
 def test_record_on_a_task_that_cannot_render_exits_2_and_writes_nothing(tmp_path, capsys):
     gif = tmp_path / "run.gif"
     assert main(["run", str(ROOT / "sequences" / "linear_demo.yaml"), "--no-live", "--record", str(gif)]) == 2
