@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import shutil
 import subprocess
 import sys
@@ -366,6 +367,49 @@ def _version() -> str:
         return "(not installed)"
 
 
+def _counting(least: int):
+    """An argparse type: a whole number of at least `least` (a seed, workers, pixels)."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+        if value < least:
+            raise argparse.ArgumentTypeError(f"{value} is less than {least}")
+        return value
+    return parse
+
+
+def _seconds(text: str) -> float:
+    """An argparse type: a finite duration of zero or more seconds."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+    if not math.isfinite(value) or value < 0.0:
+        raise argparse.ArgumentTypeError(f"{text} is not a finite duration of zero or more seconds")
+    return value
+
+
+def _file_to_write(text: str) -> Path:
+    """An argparse type: a file the command may write (missing folders are made), checked before any work."""
+    path = Path(text)
+    if path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text} is a folder; give a file's path")
+    parent = next((p for p in path.parents if p.exists()), None)
+    if parent is not None and not parent.is_dir():
+        raise argparse.ArgumentTypeError(f"{text}: {parent} is a file, not a folder")
+    return path
+
+
+def _folder_to_write(text: str) -> Path:
+    """An argparse type: a folder the command may write into (made if missing)."""
+    path = Path(text)
+    if path.exists() and not path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text} is a file; give a folder")
+    return path
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="funnels", description="Feedback funnels for a soft hand.")
     parser.add_argument("--version", action="version", version=f"funnels {_version()}")
@@ -374,7 +418,7 @@ def build_parser() -> argparse.ArgumentParser:
     def with_common(p: argparse.ArgumentParser, sets: bool = True) -> argparse.ArgumentParser:
         if sets:
             p.add_argument("--set", action="append", metavar="KEY=VALUE", help=SET_HELP)
-        p.add_argument("--seed", type=int, default=0, help="what it changes is the task's (docs/sequences.md)")
+        p.add_argument("--seed", type=_counting(0), default=0, help="what it changes is the task's (docs/sequences.md)")
         p.add_argument("--cache", type=Path, default=None, help="calibration cache folder (default "
                                                                  "$FUNNELS_CACHE or ~/.cache/funnels)")
         return p
@@ -389,7 +433,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("file", help="a sequence file")
     p.add_argument("--format", choices=("unicode", "ascii", "dot", "svg", "png"), default="unicode",
                    help="unicode/ascii text, Graphviz dot, or svg/png drawn by Graphviz")
-    p.add_argument("--out", type=Path, help="write here instead of stdout (svg/png: default FILE's name)")
+    p.add_argument("--out", type=_file_to_write, help="write here instead of stdout (svg/png: default FILE's name)")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help=SET_HELP)
     p.set_defaults(run=cmd_show)
     p = with_common(sub.add_parser("demo", help="record a skill's demonstration target into its memory"))
@@ -398,32 +442,33 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run=cmd_demo)
     p = with_common(sub.add_parser("run", help="run the tree"))
     p.add_argument("file", help="a sequence file")
-    p.add_argument("--report", type=Path, help="the run's report (JSON), written atomically at the end")
-    p.add_argument("--log", type=Path, help="every tick's tree and readings (JSON Lines), for inspect and plot")
+    p.add_argument("--report", type=_file_to_write, help="the run's report (JSON), written atomically at the end")
+    p.add_argument("--log", type=_file_to_write,
+                   help="every tick's tree and readings (JSON Lines), for inspect and plot")
     p.add_argument("--fresh", action="store_true", help="ignore stored memories")
     p.add_argument("--frozen", action="store_true", help="never write memories")
     p.add_argument("--no-live", action="store_true", help="plain progress lines instead of the live tree")
-    p.add_argument("--record", type=Path, metavar="OUT.gif", help="a GIF of the run (tasks that render)")
+    p.add_argument("--record", type=_file_to_write, metavar="OUT.gif", help="a GIF of the run (tasks that render)")
     p.set_defaults(run=cmd_run)
     p = with_common(sub.add_parser("scene", help="the sequence's scene at its start: a PNG, and whether it holds"))
     p.add_argument("file", help="a sequence file")
-    p.add_argument("--png", type=Path, help="render the start to this PNG")
-    p.add_argument("--hold-s", type=float, default=0.0, help="then hold the actuation this long and report "
+    p.add_argument("--png", type=_file_to_write, help="render the start to this PNG")
+    p.add_argument("--hold-s", type=_seconds, default=0.0, help="then hold the actuation this long and report "
                                                               "the object's drift (held, drift_m, contacts_n)")
-    p.add_argument("--width", type=int, default=640, help="PNG pixels")
-    p.add_argument("--height", type=int, default=480, help="PNG pixels")
+    p.add_argument("--width", type=_counting(16), default=640, help="PNG pixels")
+    p.add_argument("--height", type=_counting(16), default=480, help="PNG pixels")
     p.set_defaults(run=cmd_scene)
     p = with_common(sub.add_parser("experiment", help="the paper's generalisation experiments"))
     p.add_argument("name", choices=EXPERIMENT_NAMES, metavar="NAME", help=" | ".join(EXPERIMENT_NAMES))
     p.add_argument("file", help="a sequence with one funnel skill, e.g. sequences/shift.yaml "
                                 "(robustness: any cube sequence)")
-    p.add_argument("--seeds", type=int, default=10, help="robustness: perturbed starts (±3 mm, ±5°)")
-    p.add_argument("--workers", type=int, default=None, help="processes (default: the cores); with "
+    p.add_argument("--seeds", type=_counting(1), default=10, help="robustness: perturbed starts (±3 mm, ±5°)")
+    p.add_argument("--workers", type=_counting(1), default=None, help="processes (default: the cores); with "
                                                                   "--cluster local, Ray's CPUs")
     p.add_argument("--cluster", metavar="ADDRESS", default=None,
                    help="run the jobs as Ray tasks: auto, ray://HOST:10001, or local (a Ray instance on this "
                         "machine for the run); pip install 'funnels[cluster]'")
-    p.add_argument("--out", type=Path, default=None, help="output folder (default experiments/NAME)")
+    p.add_argument("--out", type=_folder_to_write, default=None, help="output folder (default experiments/NAME)")
     p.add_argument("--only", action="append", metavar="VARIATION", default=None,
                    help="object-size, inclination, disabled: run only this variation (repeatable; e.g. 2.8, 270, "
                         "'thumb.scaffold.2 + little.distal'); the skill is still learnt first")
@@ -432,12 +477,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run=cmd_experiment)
     p = sub.add_parser("inspect", help="a run log's summary, or the tree at one tick")
     p.add_argument("log", type=Path, help="a log written by `funnels run --log`")
-    p.add_argument("--tick", type=int, help="draw the tree as it was at this tick")
+    p.add_argument("--tick", type=_counting(0), help="draw the tree as it was at this tick")
     p.set_defaults(run=cmd_inspect)
     p = sub.add_parser("plot", help="draw a run log: error, Δs against target and actuation, a row per funnel")
     p.add_argument("log", type=Path, help="a log written by `funnels run --log`")
-    p.add_argument("--out", type=Path, help="the PNG (default: the log's name with .png)")
-    p.add_argument("--width", type=int, default=1400, help="pixels")
+    p.add_argument("--out", type=_file_to_write, help="the PNG (default: the log's name with .png)")
+    p.add_argument("--width", type=_counting(200), default=1400, help="pixels")
     p.set_defaults(run=cmd_plot)
     return parser
 

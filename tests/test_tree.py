@@ -201,6 +201,29 @@ def test_version_is_the_installed_distributions(capsys):
     assert done.value.code == 0 and capsys.readouterr().out.strip() == f"funnels {version('funnels')}"
 
 
+@pytest.mark.parametrize(("argv", "argument", "why"), [
+    (["scene", "{seq}", "--hold-s", "-5"], "--hold-s", "finite duration"),
+    (["scene", "{seq}", "--hold-s", "nan"], "--hold-s", "finite duration"),
+    (["scene", "{seq}", "--hold-s", "inf"], "--hold-s", "finite duration"),
+    (["run", "{seq}", "--seed", "-1"], "--seed", "less than 0"),
+    (["run", "{seq}", "--seed", "1.5"], "--seed", "not a whole number"),
+    (["run", "{seq}", "--log", "{tmp}"], "--log", "is a folder"),
+    (["run", "{seq}", "--report", "{seq}/r.json"], "--report", "is a file, not a folder"),
+    (["experiment", "inclination", "{seq}", "--out", "{seq}"], "--out", "is a file; give a folder"),
+    (["experiment", "robustness", "{seq}", "--seeds", "0"], "--seeds", "less than 1"),
+    (["scene", "{seq}", "--png", "{tmp}/s.png", "--width", "0"], "--width", "less than 16"),
+    (["inspect", "{tmp}/l.jsonl", "--tick", "-3"], "--tick", "less than 0"),
+])
+def test_an_argument_no_run_could_use_exits_2_before_any_work(argv, argument, why, tmp_path, capsys):
+    sequence = write(tmp_path, {"reach": REACH}, "reach")
+    argv = [a.format(seq=sequence, tmp=tmp_path) for a in argv]
+    with pytest.raises(SystemExit) as done:
+        main(argv)
+    err = capsys.readouterr().err
+    assert done.value.code == 2 and f"argument {argument}:" in err and why in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == [Path(sequence).name]  # nothing written
+
+
 yaml_values = st.recursive(
     st.none() | st.booleans() | st.integers(-5, 5) | st.floats(-2, 2, allow_nan=False) | st.text(max_size=8),
     lambda children: st.lists(children, max_size=4) | st.dictionaries(
@@ -334,6 +357,24 @@ def test_hostile_yaml_is_refused_before_anything_expands_it(name, message, capsy
     assert main(["validate", str(path)]) == 2
     err = capsys.readouterr().err
     assert message in err and err.startswith(f"{path}:")
+
+
+@pytest.mark.parametrize(("content", "line"), [(b"\xff\xfe\x00s\x00", 1), (b"sequence: s\n# caf\xe9\n", 2)])
+def test_a_file_that_is_not_utf8_text_names_the_line_and_exits_2(content, line, tmp_path, capsys):
+    path = tmp_path / "latin.yaml"
+    path.write_bytes(content)
+    assert main(["validate", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"{path}:{line}: (file): not UTF-8 text") and "Traceback" not in err, err
+
+
+def test_inspect_names_a_log_line_that_is_not_utf8_text(tmp_path, capsys):
+    log = tmp_path / "l.jsonl"
+    run(write(tmp_path, {"reach": REACH}, "reach"), log=log, frozen=True)
+    log.write_bytes(log.read_bytes() + b"\xff\xfe\n")
+    assert main(["inspect", str(log)]) == 2
+    lines = len(log.read_bytes().splitlines())
+    assert f"{log}:{lines}: not UTF-8 text" in capsys.readouterr().err
 
 
 def test_nesting_deeper_than_the_parser_follows_is_an_error_not_a_traceback(tmp_path, capsys):

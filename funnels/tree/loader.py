@@ -180,9 +180,15 @@ class _Errors:
 def read_yaml(path: Path, text: str | None = None) -> tuple[Any, _Lines]:
     if text is None:
         try:
-            text = path.read_text()
+            raw = path.read_bytes()
         except OSError as error:
             raise SequenceError([f"{path}:1: (file): cannot read: {error.strerror or error}"]) from None
+        try:
+            text = raw.decode("utf-8")  # YAML is UTF-8 here, whatever the machine's locale
+        except UnicodeDecodeError as error:
+            line = raw[:error.start].count(b"\n") + 1
+            raise SequenceError([f"{path}:{line}: (file): not UTF-8 text (byte 0x{raw[error.start]:02x} at "
+                                 f"offset {error.start}); a sequence file is YAML in UTF-8"]) from None
     try:
         root = yaml.compose(text, Loader=yaml.SafeLoader)
         lines = _Lines(root)

@@ -71,10 +71,12 @@ class RunLog:
     def read(cls, path: str | Path) -> RunLog:
         nodes: list[dict[str, Any]] | None = None
         ticks, end, tree = [], None, {}
-        with open(path) as f:
-            for number, line in enumerate(f, start=1):
+        with open(path, "rb") as f:
+            for number, raw in enumerate(f, start=1):
                 try:
-                    record = json.loads(line)
+                    record = json.loads(raw.decode("utf-8"))
+                except UnicodeDecodeError:
+                    raise ValueError(f"{path}:{number}: not UTF-8 text (a run log is JSON lines)") from None
                 except json.JSONDecodeError:
                     raise ValueError(f"{path}:{number}: not a JSON record") from None
                 kind = record.get("record") if isinstance(record, dict) else None
