@@ -94,12 +94,12 @@ def thumb_reach(sim: HandSimulation, finger: str, generations: int = 40, seed: i
 
 def main() -> None:
     """python -m hand.reach [--opposed C] [--thumb-links N] [--thumb-link-mm L] [--thumb-stiffness K]
-    [--thumb-back-mm B]: the closest thumb-to-fingertip pad opposition for every finger, as JSON.
+    [--thumb-back-mm B] [--metacarpal-mm M]: the closest thumb-to-fingertip pad opposition for every finger, as JSON.
 
     `--opposed 1` drops the facing condition (where the pad centres can meet at all, however the pads face).
     `--thumb-links`, `--thumb-link-mm` and `--thumb-stiffness` measure a copy of the hand with another thumb tip
     (hand v2.3: 6 joints of 11 mm, 0.30 N·m/rad each), `--thumb-back-mm` with the thumb's base that much nearer
-    the wrist.
+    the wrist, `--metacarpal-mm` with a longer or shorter rigid link between the scaffold and the tip (12 mm).
     """
     import argparse
     import json
@@ -113,9 +113,12 @@ def main() -> None:
     parser.add_argument("--thumb-link-mm", type=float, default=None, help="length of each, mm (11)")
     parser.add_argument("--thumb-stiffness", type=float, default=None, help="each tip joint's, N·m/rad (0.30)")
     parser.add_argument("--thumb-back-mm", type=float, default=0.0, help="the thumb's base nearer the wrist, mm")
+    parser.add_argument("--metacarpal-mm", type=float, default=None,
+                        help="the rigid link between the scaffold and the tip, mm (12)")
     args = parser.parse_args()
     spec = DEFAULT_HAND.with_thumb(args.thumb_links, args.thumb_link_mm / 1000 if args.thumb_link_mm else None,
-                                   args.thumb_back_mm / 1000, args.thumb_stiffness)
+                                   args.thumb_back_mm / 1000, args.thumb_stiffness,
+                                   args.metacarpal_mm / 1000 if args.metacarpal_mm else None)
     sim = HandSimulation(spec, gravity=False)
     try:
         for finger in (f.name for f in sim.spec.fingers):
@@ -126,7 +129,8 @@ def main() -> None:
                               "thumb_tip": {"links": spec.thumb.tip.compartments[0],
                                             "link_mm": round(spec.thumb.tip.link_length_m * 1000, 2),
                                             "stiffness_nm_per_rad": spec.thumb.tip.bend_stiffness_nm_per_rad,
-                                            "back_mm": args.thumb_back_mm},
+                                            "back_mm": args.thumb_back_mm,
+                                            "metacarpal_mm": round(spec.thumb.metacarpal_length_m * 1000, 2)},
                               "actuation": r.actuation}))
     finally:
         sim.close()

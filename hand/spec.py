@@ -224,16 +224,20 @@ class HandSpec:
         return replace(self, fingers=fingers, thumb=replace(self.thumb, tip=replace(self.thumb.tip, **changes)))
 
     def with_thumb(self, tip_links: int | None = None, tip_link_length_m: float | None = None,
-                   back_m: float = 0.0, tip_bend_stiffness_nm_per_rad: float | None = None) -> HandSpec:
-        """A copy whose thumb tip has `tip_links` bend joints of `tip_link_length_m` and that stiffness, the
-        thumb's base `back_m` nearer the wrist: another thumb, to measure it before it is made (docs/hand.md,
-        "Thumb opposition")."""
+                   back_m: float = 0.0, tip_bend_stiffness_nm_per_rad: float | None = None,
+                   metacarpal_length_m: float | None = None) -> HandSpec:
+        """A copy whose thumb tip has `tip_links` bend joints of `tip_link_length_m` and that stiffness, on a
+        rigid metacarpal of `metacarpal_length_m`, the thumb's base `back_m` nearer the wrist: another thumb,
+        to measure it before it is made (docs/hand.md, "Thumb opposition")."""
         tip = self.thumb.tip
+        metacarpal = metacarpal_length_m or self.thumb.metacarpal_length_m
         tip = replace(tip, compartments=(tip_links,) if tip_links else tip.compartments,
                       link_length_m=tip_link_length_m or tip.link_length_m,
-                      bend_stiffness_nm_per_rad=tip_bend_stiffness_nm_per_rad or tip.bend_stiffness_nm_per_rad)
+                      bend_stiffness_nm_per_rad=tip_bend_stiffness_nm_per_rad or tip.bend_stiffness_nm_per_rad,
+                      mount_xyz=(tip.mount_xyz[0], metacarpal, tip.mount_xyz[2]))  # at the metacarpal's end
         x, y, z = self.thumb.mount_xyz
-        return replace(self, thumb=replace(self.thumb, tip=tip, mount_xyz=(x, y - back_m, z)))
+        return replace(self, thumb=replace(self.thumb, tip=tip, mount_xyz=(x, y - back_m, z),
+                                           metacarpal_length_m=metacarpal))
 
     def fingerprint(self) -> str:
         """A short hash of every number above: a calibration made for another hand is refused."""

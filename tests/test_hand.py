@@ -462,6 +462,30 @@ def test_another_thumb_is_a_copy_with_that_many_tip_joints_its_base_nearer_the_w
     assert longer.fingerprint() != DEFAULT_HAND.fingerprint() and DEFAULT_HAND.thumb.tip.compartments == (6,)
 
 
+def test_a_longer_metacarpal_carries_the_same_tip_further_out_and_opposes_the_index_finger():
+    """`with_thumb(metacarpal_length_m=)` (`python -m hand.reach --metacarpal-mm`, docs/hand.md "Thumb
+    opposition"): the tip is the hand's own, 24 mm further along the thumb's axis; with it the thumb-tip pad
+    meets the index pad face to face, which the hand's 12 mm metacarpal does not (14 mm short)."""
+    from hand.reach import OPPOSED, thumb_reach
+
+    longer = DEFAULT_HAND.with_thumb(metacarpal_length_m=0.036)
+    assert longer.thumb.tip.compartments == DEFAULT_HAND.thumb.tip.compartments
+    assert DEFAULT_HAND.with_thumb().fingerprint() == DEFAULT_HAND.fingerprint()  # no change, no other hand
+    reaches, bases = {}, {}
+    for name, spec in (("hand", DEFAULT_HAND), ("longer", longer)):
+        sim = HandSimulation(spec, gravity=False)
+        try:
+            c, links = sim.client, range(sim.client.getNumJoints(sim.hand))
+            first = next(i for i in links if c.getJointInfo(sim.hand, i)[12] == b"thumb.lateral.1")  # the tip's base
+            bases[name] = np.array(c.getLinkState(sim.hand, first, computeForwardKinematics=True)[4])
+            reaches[name] = thumb_reach(sim, "index")
+        finally:
+            sim.close()
+    assert np.linalg.norm(bases["longer"] - bases["hand"]) == pytest.approx(0.024, abs=1e-6)
+    assert reaches["longer"].distance_m < 0.002 and reaches["longer"].facing < OPPOSED, reaches["longer"]
+    assert reaches["hand"].distance_m > 0.01, reaches["hand"]
+
+
 def test_a_world_twenty_times_larger_holds_the_same_hand_in_the_same_poses():
     """`world_scale` (SoMo's way, issue 14 item 1): lengths ×20 in PyBullet, forces ×20, torques and inertias
     ×400. Free motion is then the same to rounding, and the pinch forms where it does at 1, with the same
