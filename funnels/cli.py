@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import shutil
 import subprocess
 import sys
@@ -489,6 +490,15 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if hasattr(args, "cache"):  # before any work: a calibration is minutes of it
+        from funnels.calibration import default_cache_dir
+
+        cache = args.cache or default_cache_dir()
+        if cache.exists() and not cache.is_dir():
+            origin = "--cache" if args.cache else "$FUNNELS_CACHE" if "FUNNELS_CACHE" in os.environ else "the cache"
+            print(f"funnels {args.command}: {origin} {cache} is a file; the calibration cache is a folder",
+                  file=sys.stderr)
+            return EXIT_BAD_INPUT
     try:
         with Sigint():  # outside a run's tick loop a Ctrl-C ends the command at once (run: see cmd_run)
             return args.run(args)

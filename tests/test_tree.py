@@ -368,6 +368,33 @@ def test_a_file_that_is_not_utf8_text_names_the_line_and_exits_2(content, line, 
     assert err.startswith(f"{path}:{line}: (file): not UTF-8 text") and "Traceback" not in err, err
 
 
+def test_an_include_of_a_device_or_an_oversized_file_is_refused_without_reading_it(tmp_path, capsys):
+    device = tmp_path / "device.yaml"
+    device.write_text("sequence: s\nscene: {task: cube}\nskills: {}\ntree: {include: /dev/zero}\n")
+    assert main(["validate", str(device)]) == 2  # /dev/zero never ends: read whole it would fill the memory
+    assert "/dev/zero:1: (file): not a regular file" in capsys.readouterr().err
+    big = tmp_path / "big.yaml"
+    big.write_text("# " + "x" * 1_100_000 + "\n")
+    assert main(["validate", str(big)]) == 2
+    assert f"{big}:1: (file): larger than 1000 kB" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("command", ["inspect", "plot"])
+def test_inspect_and_plot_refuse_a_device_instead_of_reading_it_for_ever(command, capsys):
+    assert main([command, "/dev/zero"]) == 2
+    assert "/dev/zero: not a regular file" in capsys.readouterr().err
+
+
+def test_a_calibration_cache_that_is_a_file_exits_2_before_any_work(tmp_path, monkeypatch, capsys):
+    sequence, stray = write(tmp_path, {"reach": REACH}, "reach"), tmp_path / "cache"
+    stray.write_text("not a folder")
+    assert main(["run", str(sequence), "--no-live", "--cache", str(stray), "--report", str(tmp_path / "r.json")]) == 2
+    assert f"--cache {stray} is a file" in capsys.readouterr().err and not (tmp_path / "r.json").exists()
+    monkeypatch.setenv("FUNNELS_CACHE", str(stray))
+    assert main(["run", str(sequence), "--no-live"]) == 2
+    assert f"$FUNNELS_CACHE {stray} is a file" in capsys.readouterr().err
+
+
 def test_inspect_names_a_log_line_that_is_not_utf8_text(tmp_path, capsys):
     log = tmp_path / "l.jsonl"
     run(write(tmp_path, {"reach": REACH}, "reach"), log=log, frozen=True)

@@ -70,6 +70,7 @@ class Sequence:
 # ------------------------------------------------------------------------------ YAML with lines
 MAX_DEPTH = 64  # a sequence file nests a few levels; deeper is a mistake or an attack
 MAX_NODES = 20_000  # after aliases are expanded: an alias bomb expands exponentially
+MAX_BYTES = 1_000_000  # a sequence file is a few kB; /dev/zero or a stray data file is not one
 
 
 class _Lines:
@@ -180,9 +181,14 @@ class _Errors:
 def read_yaml(path: Path, text: str | None = None) -> tuple[Any, _Lines]:
     if text is None:
         try:
-            raw = path.read_bytes()
+            if path.exists() and not path.is_file():
+                raise SequenceError([f"{path}:1: (file): not a regular file (a sequence file is YAML text)"])
+            with path.open("rb") as f:
+                raw = f.read(MAX_BYTES + 1)
         except OSError as error:
             raise SequenceError([f"{path}:1: (file): cannot read: {error.strerror or error}"]) from None
+        if len(raw) > MAX_BYTES:
+            raise SequenceError([f"{path}:1: (file): larger than {MAX_BYTES // 1000} kB; a sequence file is a few kB"])
         try:
             text = raw.decode("utf-8")  # YAML is UTF-8 here, whatever the machine's locale
         except UnicodeDecodeError as error:

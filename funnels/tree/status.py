@@ -71,6 +71,8 @@ class RunLog:
     def read(cls, path: str | Path) -> RunLog:
         nodes: list[dict[str, Any]] | None = None
         ticks, end, tree = [], None, {}
+        if Path(path).exists() and not Path(path).is_file():  # a device or a pipe may never end a line
+            raise ValueError(f"{path}: not a regular file (a run log is JSON lines written by `funnels run --log`)")
         with open(path, "rb") as f:
             for number, raw in enumerate(f, start=1):
                 try:
