@@ -32,6 +32,8 @@ def _in_one_turn(deg: float) -> float:
 
 
 Angle = Annotated[float, Field(allow_inf_nan=False), AfterValidator(_in_one_turn)]
+# a start moved further than 3 cm is another grasp, not a perturbation of this one
+Offset = Annotated[float, Field(ge=-0.03, le=0.03, allow_inf_nan=False)]
 
 SEED_EFFECT = ("seed 0 is the scene as written; any other seed moves the object's start by up to "
                "±start_jitter_m in x and y (the palm's axes for the cube, the table's for the table; uniform, "
@@ -45,8 +47,8 @@ class CubeScene(SceneBase):
     cube_width_m: float = Field(0.045, ge=0.02, le=0.07, description="cube edge length")
     palm_inclination_deg: Angle = Field(0.0, description="rotation about the forearm axis, degrees (any angle; "
                                         "kept modulo 360)")
-    cube_offset_m: tuple[float, float, float] = Field((0.0, 0.0, 0.0), description="the cube's start, moved "
-                                                      "in the palm frame")
+    cube_offset_m: tuple[Offset, Offset, Offset] = Field((0.0, 0.0, 0.0), description="the cube's start, moved "
+                                                         "in the palm frame (each within ±3 cm)")
     cube_yaw_deg: float = Field(0.0, ge=-45.0, le=45.0, description="the cube's start, turned about the palm normal")
     sensor_noise_std: float = Field(0.0, ge=0.0, le=0.01, description="Gaussian noise on every sensor (rad)")
     start_jitter_m: float = Field(0.001, ge=0.0, le=0.005, description="seeds other than 0 move the start "

@@ -395,6 +395,22 @@ def test_a_calibration_cache_that_is_a_file_exits_2_before_any_work(tmp_path, mo
     assert f"$FUNNELS_CACHE {stray} is a file" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize(("override", "field"), [
+    ("skills.shift.threshold=.nan", "skills.shift.threshold"), ("control.rate_hz=.inf", "control.rate_hz"),
+    ("scene.cube_offset_m=[.nan, 0, 0]", "scene.cube_offset_m.0"), ("scene.cube_yaw_deg=-.inf", "scene.cube_yaw_deg"),
+    ("skills.shift.target={ring.strain.twist: .nan}", "skills.shift.target.ring.strain.twist")])
+def test_nan_and_infinity_are_no_number_any_field_takes(override, field):
+    with pytest.raises(SequenceError) as raised:
+        load_sequence(ROOT / "sequences" / "shift.yaml", [override])
+    assert raised.value.errors == [f"--set {override}: {field}: Input should be a finite number"]
+
+
+def test_a_cube_start_moved_beyond_3_cm_is_refused_as_no_perturbation():
+    with pytest.raises(SequenceError) as raised:
+        load_sequence(ROOT / "sequences" / "shift.yaml", ["scene.cube_offset_m=[0, 0.5, 0]"])
+    assert "scene.cube_offset_m.1: Input should be less than or equal to 0.03" in raised.value.errors[0]
+
+
 def test_inspect_names_a_log_line_that_is_not_utf8_text(tmp_path, capsys):
     log = tmp_path / "l.jsonl"
     run(write(tmp_path, {"reach": REACH}, "reach"), log=log, frozen=True)
