@@ -335,14 +335,21 @@ def atomic_savez(path: str | Path, arrays: dict[str, np.ndarray]) -> None:
     atomic_write(path, lambda f: np.savez(f, **arrays))
 
 
+MAX_NPZ_BYTES = 256_000_000  # a memory of 10 000 tuples is about 35 MB; a crafted archive may unpack to any size
+
+
 def read_npz(path: str | Path, kind: str, remedy: str = "") -> dict[str, np.ndarray]:
     """Reads a versioned .npz of ours fully into memory, or raises ModelFileError saying why (and
     `remedy`, what the user can do about it)."""
     tail = f"; {remedy}" if remedy else ""
     try:
         with np.load(path, allow_pickle=False) as data:
+            declared = sum(member.file_size for member in data.zip.infolist())  # what reading would unpack
+            if declared > MAX_NPZ_BYTES:
+                raise ModelFileError(f"{path}: unpacks to {declared / 1e6:.0f} MB, more than any {kind} file "
+                                     f"({MAX_NPZ_BYTES / 1e6:.0f} MB at most){tail}")
             arrays = {k: data[k] for k in data.files}
-    except FileNotFoundError:
+    except (FileNotFoundError, ModelFileError):
         raise
     except Exception as error:  # zipfile.BadZipFile, EOFError, ValueError, OSError ...
         raise ModelFileError(f"{path}: not a readable {kind} file ({type(error).__name__}: {error}){tail}") from None

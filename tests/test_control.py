@@ -540,6 +540,22 @@ def test_a_crafted_memory_file_exits_2_before_the_run_naming_the_file_and_the_fi
     assert not report.exists() and not list(tmp_path.rglob("*.tmp"))
 
 
+def test_a_memory_archive_that_would_unpack_past_the_bound_is_refused_unread(tmp_path, monkeypatch, capsys):
+    """A compressed .npz can declare gigabytes in a few kB (a zip bomb): its declared size is checked first."""
+    import funnels.deformation as deformation
+    from funnels.cli import main
+
+    sequence = tmp_path / "linear_demo.yaml"
+    sequence.write_text((Path(__file__).parents[1] / "sequences" / "linear_demo.yaml").read_text())
+    assert main(["run", str(sequence), "--no-live"]) == 0
+    memory = tmp_path / "memories" / "linear_demo.reach.npz"
+    capsys.readouterr()
+    monkeypatch.setattr(deformation, "MAX_NPZ_BYTES", 100)  # the real memory is a few kB: past this small bound
+    assert main(["run", str(sequence), "--no-live"]) == 2
+    err = capsys.readouterr().err
+    assert f"{memory}: unpacks to" in err and "delete it, or run with --fresh" in err, err
+
+
 CRAFTED_MODELS = {
     "a string version": lambda a: a.update(version=np.array("1")),
     "a NaN weight": lambda a: a["g0_w0"].__setitem__((0, 0), np.nan),
