@@ -12,6 +12,7 @@ control period, and whether the change ever went the wrong way first (a sign rev
         [--twist-stiffness 0.06 --twist-decay 120]   (hand v2.2's twist knots; docs/hand.md, "v2.3")
         [--valve-ramp 0.08]   (the valves' flow builds up over 80 ms for the steps; the grasp is formed as always)
         [--world-scale 20]   (the same hand in a world 20 times larger, as SoMo runs Bullet)
+        [--metacarpal-mm 36 --pinch thumb.scaffold.1=0.35 thumb.tip=0.2]   (another thumb, another clamp)
         [--trace ACTUATOR SENSOR]...   (instead of the table: how that sensor moves, every 10 ms)
 """
 
@@ -25,7 +26,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from hand.scenes import CubeScene, CubeSceneConfig, initial_actuation_vector
+from hand.scenes import CubeScene, CubeSceneConfig, grasp_actuation, initial_actuation_vector
 from hand.sensors import nominal_ranges
 from hand.simulation import HandSimulation
 from hand.spec import DEFAULT_HAND, HandSpec
@@ -72,23 +73,25 @@ def judge(change: np.ndarray, span: np.ndarray) -> list[tuple[int, float, bool]]
     return out
 
 
-def scenes(conditions: list[str], spec: HandSpec,
-           world_scale: float = 1.0) -> Iterator[tuple[str, HandSimulation, np.ndarray]]:
+def scenes(conditions: list[str], spec: HandSpec, world_scale: float = 1.0,
+           pinch: dict[str, float] | None = None) -> Iterator[tuple[str, HandSimulation, np.ndarray]]:
+    """The free hand and the 4.5 cm pinch; `pinch` changes some of the pinch's actuation (another grasp)."""
     if "free" in conditions:
         sim = HandSimulation(spec, gravity=True, world_scale=world_scale)
         yield "free", sim, np.full(len(spec.actuators), 0.3)
         sim.close()
     if "clamp" in conditions:
-        scene = CubeScene(CubeSceneConfig(grasp="pinch"), spec, world_scale=world_scale)
+        actuation = {**grasp_actuation("pinch", 0.045), **pinch} if pinch else None
+        scene = CubeScene(CubeSceneConfig(grasp="pinch", initial_actuation=actuation), spec, world_scale=world_scale)
         yield "clamp", scene, initial_actuation_vector(spec, scene.config.actuation)
         scene.close()
 
 
 def trace(spec: HandSpec, conditions: list[str], steps: list[float], pairs: list[list[str]],
-          valve_ramp_s: float = 0.0, world_scale: float = 1.0) -> None:
+          valve_ramp_s: float = 0.0, world_scale: float = 1.0, pinch: dict[str, float] | None = None) -> None:
     """Print each (actuator, sensor) pair's response, sample by sample; the last line is JSON."""
     traces: dict[str, dict[str, object]] = {}
-    for condition, sim, base in scenes(conditions, spec, world_scale):
+    for condition, sim, base in scenes(conditions, spec, world_scale, pinch):
         span = nominal_ranges(spec, sim.model)
         for actuator, sensor in pairs:
             k = spec.sensors.index(sensor)
@@ -119,12 +122,19 @@ def main() -> None:
                         help="the valves' flow builds up over this long, s (0: at once, as the hand runs)")
     parser.add_argument("--world-scale", type=float, default=1.0,
                         help="PyBullet's lengths this many times the hand's (forces ×X, torques and inertias ×X²)")
+    parser.add_argument("--metacarpal-mm", type=float, default=None,
+                        help="a copy of the hand with this rigid link between the thumb's scaffold and tip (12)")
+    parser.add_argument("--pinch", nargs="+", metavar="ACTUATOR=VALUE", default=[],
+                        help="the clamp formed with these actuations instead of the pinch's own")
     parser.add_argument("--trace", nargs=2, action="append", metavar=("ACTUATOR", "SENSOR"),
                         help="instead of the table: the sensor's change after each step of the actuator, every "
                              f"{SAMPLE_S * 1000:.0f} ms for 0.25 s, as fractions of its settled change (repeatable)")
     args = parser.parse_args()
 
     hand = DEFAULT_HAND.with_soft_chains(twist_stiffness_nm_per_rad=args.twist_stiffness)
+    if args.metacarpal_mm:
+        hand = hand.with_thumb(metacarpal_length_m=args.metacarpal_mm / 1000)
+    pinch = {name: float(value) for name, value in (kv.split("=", 1) for kv in args.pinch)}
     spec = replace(hand, pneumatics=replace(pneumatics, full_fill_time_s=args.valve),
                    integration=replace(integration, physics_hz=args.hz, solver_iterations=args.iterations,
                                        inertia_floor_kgm2=args.floor, joint_damping_nms_per_rad=args.damping,
@@ -132,13 +142,13 @@ def main() -> None:
                                        velocity_decay_twist_per_s=args.twist_decay))
     names = spec.sensors
     if args.trace:
-        trace(spec, args.conditions, args.steps, args.trace, args.valve_ramp, args.world_scale)
+        trace(spec, args.conditions, args.steps, args.trace, args.valve_ramp, args.world_scale, pinch)
         return
     t0 = time.perf_counter()
     worst, reversals, judged = 1.0, [], 0
     print(f"{'condition':<7} {'actuator':<18} {'step':>5}  {'sensors':>7}  {'min fraction':>12}  worst sensor"
           f"{'':<14} reversals")
-    for condition, sim, base in scenes(args.conditions, spec, args.world_scale):
+    for condition, sim, base in scenes(args.conditions, spec, args.world_scale, pinch):
         span = nominal_ranges(spec, sim.model)
         for i, step, change in responses(sim, base, args.steps, list(range(len(spec.actuators))), args.valve_ramp):
             rows = judge(change, span)
@@ -158,6 +168,7 @@ def main() -> None:
                       "angular_damping": args.angular_damping, "valve_full_fill_s": args.valve,
                       "twist_stiffness": args.twist_stiffness, "twist_decay": args.twist_decay,
                       "valve_ramp_s": args.valve_ramp, "world_scale": args.world_scale,
+                      "metacarpal_mm": round(spec.thumb.metacarpal_length_m * 1000, 2), "pinch": pinch,
                       "wall_s": round(time.perf_counter() - t0, 1)}))
 
 
