@@ -26,7 +26,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from hand.scenes import CubeScene, CubeSceneConfig, grasp_actuation, initial_actuation_vector
+from hand.scenes import CUBE, CubeScene, CubeSceneConfig, grasp_actuation, initial_actuation_vector
 from hand.sensors import nominal_ranges
 from hand.simulation import HandSimulation
 from hand.spec import DEFAULT_HAND, HandSpec
@@ -148,8 +148,11 @@ def main() -> None:
     worst, reversals, judged = 1.0, [], 0
     print(f"{'condition':<7} {'actuator':<18} {'step':>5}  {'sensors':>7}  {'min fraction':>12}  worst sensor"
           f"{'':<14} reversals")
+    formed: dict[str, float] = {}
     for condition, sim, base in scenes(args.conditions, spec, args.world_scale, pinch):
         span = nominal_ranges(spec, sim.model)
+        if isinstance(sim, CubeScene):
+            formed = {k: round(v, 2) for k, v in sim.contacts(CUBE).items()}  # the clamp as formed, at rest
         for i, step, change in responses(sim, base, args.steps, list(range(len(spec.actuators))), args.valve_ramp):
             rows = judge(change, span)
             judged += len(rows)
@@ -163,6 +166,7 @@ def main() -> None:
             print(f"{condition:<7} {spec.actuators[i]:<18} {step:>5.2f}  {len(rows):>7}  {fraction:>12.3f}  "
                   f"{names[k]:<26} {', '.join(flipped) or '-'}")
     print(json.dumps({"settled_fraction_min": round(worst, 3), "sign_reversals": len(reversals),
+                      "clamp_contacts_n": formed,
                       "reversed": reversals[:20], "responses_judged": judged,
                       "physics_hz": args.hz, "inertia_floor_kgm2": args.floor, "joint_damping": args.damping,
                       "angular_damping": args.angular_damping, "valve_full_fill_s": args.valve,
