@@ -411,6 +411,17 @@ def test_a_cube_start_moved_beyond_3_cm_is_refused_as_no_perturbation():
     assert "scene.cube_offset_m.1: Input should be less than or equal to 0.03" in raised.value.errors[0]
 
 
+@pytest.mark.parametrize("override", ["sequence=../../escaped", "sequence=/tmp/abs", "sequence=.hidden",
+                                      "skills={../up: {type: open_loop, steps: [{set: {p: 0.1}}]}}"])
+def test_names_that_would_be_paths_are_refused_since_they_name_memory_files(override, tmp_path):
+    sequence = write(tmp_path, {"reach": REACH}, "reach")
+    with pytest.raises(SequenceError) as raised:
+        load_sequence(sequence, [override])
+    assert "is not a name" in "\n".join(raised.value.errors), raised.value.errors
+    assert main(["run", str(sequence), "--no-live", "--set", override]) == 2
+    assert sorted(p.name for p in tmp_path.rglob("*")) == [sequence.name]  # refused before anything was written
+
+
 def test_inspect_names_a_log_line_that_is_not_utf8_text(tmp_path, capsys):
     log = tmp_path / "l.jsonl"
     run(write(tmp_path, {"reach": REACH}, "reach"), log=log, frozen=True)

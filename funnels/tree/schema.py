@@ -7,9 +7,10 @@ Every model forbids unknown keys. Tree nodes are a tagged union keyed by their o
 
 from __future__ import annotations
 
+import re
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, create_model, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, create_model, model_validator
 
 
 class Strict(BaseModel):
@@ -18,6 +19,18 @@ class Strict(BaseModel):
 
 Fraction = Annotated[float, Field(ge=0.0, le=1.0, allow_inf_nan=False)]
 Finite = Annotated[float, Field(allow_inf_nan=False)]  # YAML reads .nan and .inf as numbers; no field wants them
+NAME_PATTERN = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,79}")
+
+
+def _a_name(name: str) -> str:
+    """Sequence and skill names become file names (memories/<sequence>.<skill>.npz): no paths in them."""
+    if not NAME_PATTERN.fullmatch(name):
+        raise ValueError(f"{name!r} is not a name: up to 80 letters, digits, '_', '-' or '.', not starting "
+                         f"with '.' or '-' (it names files)")
+    return name
+
+
+Name = Annotated[str, AfterValidator(_a_name)]
 
 
 class SceneBase(Strict):
@@ -192,11 +205,11 @@ class SequenceHead(Strict):
     loading it holds that model.
     """
 
-    sequence: str = Field(min_length=1)
+    sequence: Name
     scene: Any = Field(default_factory=dict)
     control: Control = Control()
-    skills: dict[str, Skill] = Field(default_factory=dict)
-    subtrees: dict[str, Any] = Field(default_factory=dict)
+    skills: dict[Name, Skill] = Field(default_factory=dict)
+    subtrees: dict[Name, Any] = Field(default_factory=dict)
     tree: Any
 
 
@@ -205,10 +218,10 @@ def sequence_file_model(scene_models: list[type[BaseModel]]) -> type[BaseModel]:
     scene: Any = scene_models[0] if len(scene_models) == 1 else Annotated[Union[tuple(scene_models)],  # noqa: UP007
                                                                            Field(discriminator="task")]
     return create_model("SequenceFile", __base__=Strict, __doc__="A whole sequence file.",
-                        sequence=(str, Field(min_length=1, description="the sequence's name")),
+                        sequence=(Name, Field(description="the sequence's name")),
                         scene=(scene, Field(description="where the skills run: `task` names the plant")),
-                        control=(Control, Control()), skills=(dict[str, Skill], Field(default_factory=dict)),
-                        subtrees=(dict[str, Node], Field(default_factory=dict)), tree=(Node, ...))
+                        control=(Control, Control()), skills=(dict[Name, Skill], Field(default_factory=dict)),
+                        subtrees=(dict[Name, Node], Field(default_factory=dict)), tree=(Node, ...))
 
 
 def json_schema(scene_models: list[type[BaseModel]]) -> dict[str, Any]:
