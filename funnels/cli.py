@@ -488,8 +488,25 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _overwritten_input(args: argparse.Namespace) -> str | None:
+    """An output argument that names the command's own input file (`--report shift.yaml`), or None."""
+    inputs = [getattr(args, "file", None), *(getattr(args, "files", None) or [])]
+    outputs = ["--report", "--record", "--png", "--out"] + (["--log"] if args.command == "run" else [])
+    if args.command in ("inspect", "plot"):
+        inputs.append(args.log)
+    given = {Path(p).resolve() for p in inputs if p is not None}
+    for option in outputs:
+        path = getattr(args, option.removeprefix("--"), None)
+        if path is not None and Path(path).resolve() in given:
+            return f"{option} {path} is the command's own input; give another path"
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if (clash := _overwritten_input(args)) is not None:
+        print(f"funnels {args.command}: {clash}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     if hasattr(args, "cache"):  # before any work: a calibration is minutes of it
         from funnels.calibration import default_cache_dir
 

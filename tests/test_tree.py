@@ -422,6 +422,16 @@ def test_names_that_would_be_paths_are_refused_since_they_name_memory_files(over
     assert sorted(p.name for p in tmp_path.rglob("*")) == [sequence.name]  # refused before anything was written
 
 
+@pytest.mark.parametrize("argv", [["run", "{seq}", "--no-live", "--report", "{seq}"],
+                                  ["run", "{seq}", "--no-live", "--log", "{seq}"],
+                                  ["show", "{seq}", "--format", "dot", "--out", "{seq}"]])
+def test_an_output_that_would_overwrite_the_commands_own_input_exits_2_and_leaves_it(argv, tmp_path, capsys):
+    sequence = write(tmp_path, {"reach": REACH}, "reach")
+    before = sequence.read_text()
+    assert main([a.format(seq=sequence) for a in argv]) == 2
+    assert "is the command's own input" in capsys.readouterr().err and sequence.read_text() == before
+
+
 def test_inspect_names_a_log_line_that_is_not_utf8_text(tmp_path, capsys):
     log = tmp_path / "l.jsonl"
     run(write(tmp_path, {"reach": REACH}, "reach"), log=log, frozen=True)
