@@ -173,6 +173,7 @@ def map_jobs(worker: Callable[[Any], T], jobs: list[Any], workers: int,
     """
     if cluster is not None:
         return map_on_ray(worker, jobs, cluster, shipped, progress, cpus=workers)
+    workers = min(workers, len(jobs))  # more would only start idle processes, each importing the simulator
     if workers <= 1:
         results: list[T] = []
         for k, job in enumerate(jobs):

@@ -173,3 +173,22 @@ def test_the_robustness_command_ends_with_succeeded_and_variations(calibration_c
     rows = list(csv.DictReader((tmp_path / "r" / "robustness.csv").open()))
     assert last["variations"] == 1
     assert last["succeeded"] == int(all(r["status"] == "SUCCESS" for r in rows))
+
+
+def test_more_workers_than_jobs_start_no_idle_processes(monkeypatch):
+    """`--workers 8` on three jobs: three processes (each would import the simulator), the same results."""
+    import multiprocessing.context
+
+    import funnels.experiments as experiments
+
+    started = []
+    real_pool = multiprocessing.context.SpawnContext.Pool
+
+    def counted(self, processes=None, *args, **kwargs):
+        started.append(processes)
+        return real_pool(self, processes, *args, **kwargs)
+
+    monkeypatch.setattr(multiprocessing.context.SpawnContext, "Pool", counted)
+    assert experiments.map_jobs(abs, [-1, -2, -3], 8) == [1, 2, 3]
+    assert started == [3]
+    assert experiments.map_jobs(abs, [-4], 8) == [4] and started == [3]  # one job: in this process
