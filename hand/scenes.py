@@ -14,7 +14,7 @@ from scipy.spatial.transform import Rotation
 
 from funnels.plant import PlantFault
 from hand.simulation import HandSimulation, Pose
-from hand.spec import DEFAULT_HAND, HandSpec
+from hand.spec import DEFAULT_HAND, HANDS, HandSpec
 
 CUBE = "cube"
 LOST_DISTANCE_M = 0.06
@@ -74,11 +74,21 @@ def pinch_raise_m(width_m: float) -> float:
     return 0.0
 
 
-def grasp_actuation(grasp: str, width_m: float) -> dict[str, float]:
-    """The initial actuation an operator forms `grasp` with, for a cube of `width_m`."""
+# Hand v3's pinch (`hand.spec.HANDS`): its longer thumb squeezes less for the same flex, and a tip curled less
+# meets the cube so that no reading twitches. Found by a random search of 40 settings of the flex, the tip and
+# the ring finger's two chambers, each judged by the clamp's step response and by the shift funnel at 4.5 cm
+# (docs/hand.md): the one with every reading at 0.954 of its change within a period, none reversed, and the
+# cube shifted +9.4 mm with 9.1° of tilt. The narrow pinch is not formed for it yet (2.8-3.0 cm tip over).
+V3_PINCH_GRASP: dict[str, float] = {**PINCH_GRASP, "thumb.scaffold.1": 0.357, "thumb.tip": 0.214,
+                                    "ring.proximal": 0.877, "ring.distal": 0.111}
+
+
+def grasp_actuation(grasp: str, width_m: float, hand: str = "v2.3") -> dict[str, float]:
+    """The initial actuation an operator forms `grasp` with, for a cube of `width_m`, on that hand."""
+    pinch = V3_PINCH_GRASP if hand == "v3" else PINCH_GRASP
     if grasp == "pinch" and width_m < NARROW_PINCH_M:
-        return dict(NARROW_PINCH)
-    return dict(GRASPS[grasp])
+        return {**pinch, "middle.proximal": NARROW_PINCH["middle.proximal"]}
+    return dict(pinch if grasp == "pinch" else GRASPS[grasp])
 
 
 @dataclass(frozen=True)
@@ -93,19 +103,22 @@ class CubeSceneConfig:
     sensor_noise_std: float = 0.0
     grasp: str = "palm"
     initial_actuation: dict[str, float] | None = None  # None: the grasp's own
+    hand: str = "v2.3"  # whose grasp (`hand.spec.HANDS`); the simulation is given that hand's spec
 
     def __post_init__(self) -> None:
         if not 0.02 <= self.cube_width_m <= 0.07:
             raise ValueError(f"cube_width_m={self.cube_width_m} is outside 0.02..0.07 m")
         if self.grasp not in GRASPS:
             raise ValueError(f"grasp must be one of {', '.join(GRASPS)}, not {self.grasp!r}")
+        if self.hand not in HANDS:
+            raise ValueError(f"hand must be one of {', '.join(HANDS)}, not {self.hand!r}")
 
     @property
     def actuation(self) -> dict[str, float]:
         """What the hand inflates to while the operator holds the cube: the grasp's, for this width."""
         if self.initial_actuation is not None:
             return dict(self.initial_actuation)
-        return grasp_actuation(self.grasp, self.cube_width_m)
+        return grasp_actuation(self.grasp, self.cube_width_m, self.hand)
 
 
 def initial_actuation_vector(spec: HandSpec, values: dict[str, float]) -> np.ndarray:

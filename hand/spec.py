@@ -248,3 +248,7 @@ class HandSpec:
 STRAIN_KINDS = ("proximal", "distal", "twist", "lateral")
 
 DEFAULT_HAND = HandSpec()
+# Hand v3, proposed (docs/hand.md, "Thumb opposition"): the same hand with the thumb's rigid metacarpal 36 mm
+# long instead of 12, which opposes every fingertip and, with its own pinch (hand/scenes.py), reads cleanly
+# within a control period. A sequence chooses it with `scene.hand: v3`; the narrow pinch is not formed for it.
+HANDS: dict[str, HandSpec] = {"v2.3": DEFAULT_HAND, "v3": DEFAULT_HAND.with_thumb(metacarpal_length_m=0.036)}

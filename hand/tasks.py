@@ -22,7 +22,7 @@ from funnels.task import PlantNames, Task, fingers_of
 from funnels.tree.loader import did_you_mean
 from funnels.tree.rig import Rig
 from funnels.tree.schema import Demo, Fraction, SceneBase
-from hand.spec import DEFAULT_HAND
+from hand.spec import DEFAULT_HAND, HANDS
 
 
 def _in_one_turn(deg: float) -> float:
@@ -57,6 +57,8 @@ class CubeScene(SceneBase):
                                             "fingertips")
     initial_actuation: dict[str, Fraction] | None = Field(None, description="the inflation the grasp is formed "
                                                           "with (default: the grasp's own)")
+    hand: Literal["v2.3", "v3"] = Field("v2.3", description="the simulated hand: v2.3, or the proposed v3 (a "
+                                        "36 mm thumb metacarpal and its own pinch; docs/hand.md)")
 
 
 class TableScene(SceneBase):
@@ -150,9 +152,10 @@ class CubeTask(Task):
             cube_width_m=scene.cube_width_m, palm_inclination_deg=scene.palm_inclination_deg,
             disabled_actuators=tuple(scene.disabled_actuators), cube_offset_m=tuple(float(v) for v in offset),
             cube_yaw_deg=scene.cube_yaw_deg, sensor_noise_std=scene.sensor_noise_std, grasp=scene.grasp,
-            initial_actuation=dict(scene.initial_actuation) if scene.initial_actuation else None)
-        free = calibrate_hand(cache_dir=cache_dir, show_progress=show_progress)
-        sim = Simulation(config, seed=seed)
+            initial_actuation=dict(scene.initial_actuation) if scene.initial_actuation else None, hand=scene.hand)
+        spec = HANDS[scene.hand]
+        free = calibrate_hand(spec, cache_dir=cache_dir, show_progress=show_progress)
+        sim = Simulation(config, spec, seed=seed)
         normaliser, empirical = _normalisers(sim, free)
         drop = DropStats(lambda: sim.object_world_position(CUBE)[2])
         return Rig(sim, Deformation(free, normaliser), free.fingerprint, restart=lambda: sim.reset(seed),

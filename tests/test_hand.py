@@ -486,6 +486,23 @@ def test_a_longer_metacarpal_carries_the_same_tip_further_out_and_opposes_the_in
     assert reaches["hand"].distance_m > 0.01, reaches["hand"]
 
 
+def test_scene_hand_v3_runs_the_longer_thumb_in_its_own_pinch_and_holds(calibration_cache, capsys):
+    """`scene.hand: v3` (the proposal in docs/hand.md): the rig is built on hand v3's spec, whose free model is
+    its own, and the pinch is formed with v3's thumb and ring settings; it holds the 4.5 cm cube."""
+    from funnels.cli import main
+    from hand.scenes import V3_PINCH_GRASP
+    from hand.spec import HANDS
+
+    assert HANDS["v3"].thumb.metacarpal_length_m == pytest.approx(0.036)
+    assert HANDS["v3"].fingerprint() != DEFAULT_HAND.fingerprint() and HANDS["v2.3"] is DEFAULT_HAND
+    shift = str(Path(__file__).parents[1] / "sequences" / "shift.yaml")
+    assert main(["scene", shift, "--hold-s", "2", "--cache", str(calibration_cache),
+                 "--set", "scene.hand=v3"]) == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert summary["held"] and summary["actuation"] == V3_PINCH_GRASP, summary
+    assert {"thumb", "ring", "middle"} <= set(summary["contacts_n"]), summary
+
+
 def test_a_world_twenty_times_larger_holds_the_same_hand_in_the_same_poses():
     """`world_scale` (SoMo's way, issue 14 item 1): lengths ×20 in PyBullet, forces ×20, torques and inertias
     ×400. Free motion is then the same to rounding, and the pinch forms where it does at 1, with the same
