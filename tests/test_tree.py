@@ -432,6 +432,20 @@ def test_an_output_that_would_overwrite_the_commands_own_input_exits_2_and_leave
     assert "is the command's own input" in capsys.readouterr().err and sequence.read_text() == before
 
 
+BOMB = ("{a: &a [1,1,1,1,1,1,1,1,1], b: &b [*a,*a,*a,*a,*a,*a,*a,*a,*a], c: &c [*b,*b,*b,*b,*b,*b,*b,*b,*b], "
+        "d: &d [*c,*c,*c,*c,*c,*c,*c,*c,*c], e: [*d,*d,*d,*d,*d,*d,*d,*d,*d]}")
+
+
+@pytest.mark.parametrize(("value", "message"), [("[" * 3000 + "]" * 3000, "value nested deeper"),
+                                                (BOMB, "value more than 20000 nodes"),
+                                                ("[1,", "value is not valid YAML")])
+def test_a_set_value_gets_the_files_bounds_an_error_not_a_traceback(value, message, tmp_path, capsys):
+    sequence = write(tmp_path, {"reach": REACH}, "reach")
+    assert main(["validate", str(sequence), "--set", f"tree={value}"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("--set tree=") and message in err and "Traceback" not in err, err[-300:]
+
+
 def test_inspect_names_a_log_line_that_is_not_utf8_text(tmp_path, capsys):
     log = tmp_path / "l.jsonl"
     run(write(tmp_path, {"reach": REACH}, "reach"), log=log, frozen=True)

@@ -222,10 +222,13 @@ def apply_override(data: dict[str, Any], assignment: str) -> tuple[Any, ...]:
     parts = [p for p in key.strip().split(".") if p]
     if not parts:
         raise SequenceError([f"--set {assignment}: empty key"])
-    try:
-        value = yaml.safe_load(raw)
-    except yaml.YAMLError:
-        raise SequenceError([f"--set {assignment}: value is not valid YAML"]) from None
+    try:  # with the file's own bounds: a value nested 3000 deep or an alias bomb is no more welcome here
+        value, _ = read_yaml(Path("--set"), raw)
+    except SequenceError as error:
+        problem = error.errors[0].split("(file): ", 1)[-1]
+        if problem.startswith("YAML syntax"):
+            problem = "is not valid YAML"
+        raise SequenceError([f"--set {assignment}: value {problem}"]) from None
     node: Any = data
     written: list[Any] = []
     for i, part in enumerate(parts):
