@@ -28,6 +28,7 @@ from funnels.plant import PlantFault
 from funnels.tree.rig import turn_figures_deg
 from hand.scenes import CUBE, CubeScene, CubeSceneConfig
 from hand.simulation import Pose
+from hand.spec import HANDS
 
 PERIOD_S = 0.2
 SWING = "thumb.scaffold.2"
@@ -123,7 +124,8 @@ def _shifted(motion_: CubeMotion) -> bool:
 
 
 def find_shift(width_m: float, inclination_deg: float = 0.0, max_swing: float = 0.6,
-               cube_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0), roll: float = 0.0) -> float | None:
+               cube_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0), roll: float = 0.0,
+               hand: str = "v2.3") -> float | None:
     """The smallest swing (a multiple of the step, or of half a step) that shifts the cube 1 cm, or None.
 
     A narrow cube tilts about 1.3° per millimetre as it shifts, so the window between 1 cm and the
@@ -131,9 +133,10 @@ def find_shift(width_m: float, inclination_deg: float = 0.0, max_swing: float = 
     the cube over the judge is taken again by half (a 3.25 cm cube: +10.0 mm at 13.8°, just short,
     then +11.1 mm at 15.8°). `cube_offset_m` moves the cube's start from where the operator pinches it
     (to measure that choice). `roll` turns the thumb about its own axis first (`ROLL`, 0: not at all).
+    `hand` is one of `hand.spec.HANDS`, in its own pinch.
     """
     scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, palm_inclination_deg=inclination_deg,
-                                      cube_offset_m=cube_offset_m))
+                                      cube_offset_m=cube_offset_m, hand=hand), HANDS[hand])
     try:
         start, actuation = scene.cube_pose(), scene.actuation()  # the grasp's
         ramp_to(scene, actuation, ROLL, roll, SWING_STEP)
@@ -161,7 +164,7 @@ def find_shift(width_m: float, inclination_deg: float = 0.0, max_swing: float = 
         scene.close()
 
 
-def find_shift_path(width_m: float, inclination_deg: float = 0.0) -> tuple[float, float] | None:
+def find_shift_path(width_m: float, inclination_deg: float = 0.0, hand: str = "v2.3") -> tuple[float, float] | None:
     """(swing, roll): the swing alone if it shifts the cube (`find_shift`), else with the thumb rolled first.
 
     The swing's push tips a narrow cube about 1.3° a millimetre; rolled a little first, the thumb tips it
@@ -170,7 +173,7 @@ def find_shift_path(width_m: float, inclination_deg: float = 0.0) -> tuple[float
     (`python scripts/open_loop_paths.py --inclination 270`). Every path the swing alone finds is kept.
     """
     for roll in ROLL_ASSISTS:
-        swing = find_shift(width_m, inclination_deg, roll=roll)
+        swing = find_shift(width_m, inclination_deg, roll=roll, hand=hand)
         if swing is not None:
             return swing, roll
     return None
@@ -179,7 +182,7 @@ def find_shift_path(width_m: float, inclination_deg: float = 0.0) -> tuple[float
 def replay_shift_and_pass(width_m: float, swing: float, inclination_deg: float = 0.0, hold_s: float = 1.0,
                           cube_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0),
                           pass_palm: float = PASS_PALM, pass_swing_ease: float = PASS_SWING_EASE,
-                          roll: float = 0.0) -> dict[str, object]:
+                          roll: float = 0.0, hand: str = "v2.3") -> dict[str, object]:
     """The found swing (after the found roll) from a new grasp, held; then the pass to the little finger.
     Judged by the cube.
 
@@ -187,7 +190,7 @@ def replay_shift_and_pass(width_m: float, swing: float, inclination_deg: float =
     ring finger deflates (the gait), and the thumb eases its swing to `pass_swing_ease` of the shift's.
     """
     scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, palm_inclination_deg=inclination_deg,
-                                      cube_offset_m=cube_offset_m))
+                                      cube_offset_m=cube_offset_m, hand=hand), HANDS[hand])
     try:
         start, actuation = scene.cube_pose(), scene.actuation()  # the grasp's
         ramp_to(scene, actuation, ROLL, roll, SWING_STEP)

@@ -8,7 +8,7 @@ its swing to `--pass-swing-ease` of the shift's once the little finger has it (1
 line per width, in order; deterministic.
 
     python scripts/open_loop_paths.py [--widths 0.028 0.045 0.06] [--inclination 0] [--pass-swing-ease 0.5]
-        [--workers 2]
+        [--hand v3] [--workers 2]
 """
 
 from __future__ import annotations
@@ -19,17 +19,19 @@ from functools import partial
 from cases import print_rows
 
 from hand.open_loop import PASS_SWING_EASE, ROLL_ASSISTS, find_shift_path, replay_shift_and_pass
+from hand.spec import HANDS
 
 
-def path(width: float, inclination: float, ease: float) -> dict[str, object]:
-    found = find_shift_path(width, inclination)
+def path(width: float, inclination: float, ease: float, hand: str = "v2.3") -> dict[str, object]:
+    found = find_shift_path(width, inclination, hand)
     swing, roll = found if found else (None, None)
-    row: dict[str, object] = {"width_m": width, "inclination_deg": inclination, "swing": swing, "roll": roll}
+    row: dict[str, object] = {"width_m": width, "inclination_deg": inclination, "hand": hand, "swing": swing,
+                              "roll": roll}
     if found is None:
         row["shift"] = {"succeeded": False, "reason": "no swing up to 0.6 shifted it 1 cm, held and flat, "
                                                       f"after any of the rolls {list(ROLL_ASSISTS)}"}
     else:
-        row.update(replay_shift_and_pass(width, swing, inclination, pass_swing_ease=ease, roll=roll))
+        row.update(replay_shift_and_pass(width, swing, inclination, pass_swing_ease=ease, roll=roll, hand=hand))
     return row
 
 
@@ -39,9 +41,11 @@ def main() -> None:
     parser.add_argument("--inclination", type=float, default=0.0, help="palm inclination, degrees")
     parser.add_argument("--pass-swing-ease", type=float, default=PASS_SWING_EASE,
                         help="the swing after the pass, as a fraction of the shift's (1: held)")
+    parser.add_argument("--hand", choices=sorted(HANDS), default="v2.3", help="the simulated hand (hand.spec.HANDS)")
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args()
-    print_rows(partial(path, inclination=args.inclination, ease=args.pass_swing_ease), args.widths, args.workers)
+    print_rows(partial(path, inclination=args.inclination, ease=args.pass_swing_ease, hand=args.hand), args.widths,
+               args.workers)
 
 
 if __name__ == "__main__":

@@ -501,6 +501,12 @@ def test_scene_hand_v3_runs_the_longer_thumb_in_its_own_pinch_and_holds(calibrat
     summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert summary["held"] and summary["actuation"] == V3_PINCH_GRASP, summary
     assert {"thumb", "ring", "middle"} <= set(summary["contacts_n"]), summary
+    from hand.open_loop import find_shift, replay_shift_and_pass  # item 5 (b) and (c) on v3, by the cube
+
+    swing = find_shift(0.045, hand="v3")
+    assert swing is not None
+    result = replay_shift_and_pass(0.045, swing, hand="v3")
+    assert result["shift"]["dx_mm"] >= 10.0 and result["pass"]["succeeded"], result
 
 
 def test_a_world_twenty_times_larger_holds_the_same_hand_in_the_same_poses():
