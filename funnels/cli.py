@@ -502,20 +502,25 @@ def _overwritten_input(args: argparse.Namespace) -> str | None:
     return None
 
 
+def _cache_is_a_file(args: argparse.Namespace) -> str | None:
+    """The calibration cache (`--cache`, else $FUNNELS_CACHE or the default) when it is a file, or None."""
+    if not hasattr(args, "cache"):
+        return None
+    from funnels.calibration import default_cache_dir
+
+    cache = args.cache or default_cache_dir()
+    if not cache.exists() or cache.is_dir():
+        return None
+    origin = "--cache" if args.cache else "$FUNNELS_CACHE" if "FUNNELS_CACHE" in os.environ else "the cache"
+    return f"{origin} {cache} is a file; the calibration cache is a folder"
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    if (clash := _overwritten_input(args)) is not None:
-        print(f"funnels {args.command}: {clash}", file=sys.stderr)
+    # paths that no run could use are refused before any work (a calibration alone is minutes of it)
+    if (refused := _overwritten_input(args) or _cache_is_a_file(args)) is not None:
+        print(f"funnels {args.command}: {refused}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    if hasattr(args, "cache"):  # before any work: a calibration is minutes of it
-        from funnels.calibration import default_cache_dir
-
-        cache = args.cache or default_cache_dir()
-        if cache.exists() and not cache.is_dir():
-            origin = "--cache" if args.cache else "$FUNNELS_CACHE" if "FUNNELS_CACHE" in os.environ else "the cache"
-            print(f"funnels {args.command}: {origin} {cache} is a file; the calibration cache is a folder",
-                  file=sys.stderr)
-            return EXIT_BAD_INPUT
     try:
         with Sigint():  # outside a run's tick loop a Ctrl-C ends the command at once (run: see cmd_run)
             return args.run(args)

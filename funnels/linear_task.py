@@ -17,7 +17,7 @@ from funnels.deformation import FreeMotionModel, Normaliser
 from funnels.plant import linear_plant
 from funnels.task import PlantNames, Task, fingers_of
 from funnels.tree.rig import Rig
-from funnels.tree.schema import Finite, Fraction, SceneBase
+from funnels.tree.schema import Fraction, SceneBase
 
 
 class LinearScene(SceneBase):
@@ -26,7 +26,7 @@ class LinearScene(SceneBase):
     task: Literal["linear"]
     sensors: list[str] = Field(min_length=1, description="sensor names")
     actuators: list[str] = Field(min_length=1, description="actuator names")
-    jacobian: list[list[Finite]] = Field(description="J, one row per sensor")
+    jacobian: list[list[float]] = Field(description="J, one row per sensor")
     start: list[Fraction] | None = Field(None, description="initial actuation (default: all 0)")
 
     @model_validator(mode="after")

@@ -28,7 +28,6 @@ from funnels.plant import PlantFault
 from funnels.tree.rig import turn_figures_deg
 from hand.scenes import CUBE, CubeScene, CubeSceneConfig
 from hand.simulation import Pose
-from hand.spec import HANDS
 
 PERIOD_S = 0.2
 SWING = "thumb.scaffold.2"
@@ -136,7 +135,7 @@ def find_shift(width_m: float, inclination_deg: float = 0.0, max_swing: float = 
     `hand` is one of `hand.spec.HANDS`, in its own pinch.
     """
     scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, palm_inclination_deg=inclination_deg,
-                                      cube_offset_m=cube_offset_m, hand=hand), HANDS[hand])
+                                      cube_offset_m=cube_offset_m, hand=hand))
     try:
         start, actuation = scene.cube_pose(), scene.actuation()  # the grasp's
         ramp_to(scene, actuation, ROLL, roll, SWING_STEP)
@@ -190,7 +189,7 @@ def replay_shift_and_pass(width_m: float, swing: float, inclination_deg: float =
     ring finger deflates (the gait), and the thumb eases its swing to `pass_swing_ease` of the shift's.
     """
     scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, palm_inclination_deg=inclination_deg,
-                                      cube_offset_m=cube_offset_m, hand=hand), HANDS[hand])
+                                      cube_offset_m=cube_offset_m, hand=hand))
     try:
         start, actuation = scene.cube_pose(), scene.actuation()  # the grasp's
         ramp_to(scene, actuation, ROLL, roll, SWING_STEP)

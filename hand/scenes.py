@@ -14,7 +14,7 @@ from scipy.spatial.transform import Rotation
 
 from funnels.plant import PlantFault
 from hand.simulation import HandSimulation, Pose
-from hand.spec import DEFAULT_HAND, HANDS, HandSpec
+from hand.spec import HANDS, HandSpec
 
 CUBE = "cube"
 LOST_DISTANCE_M = 0.06
@@ -51,7 +51,7 @@ NARROW_PINCH_M = 0.038
 # 0.6 did on hand v2.1 below 3.1 cm, but on v2.2 the cube's weight at 270° brought it onto the middle pad
 # with 0.05-0.18 N), and the ring finger, whose strains are the shift's target, holds the cube as it does
 # in the wide pinch.
-NARROW_PINCH: dict[str, float] = {**PINCH_GRASP, "middle.proximal": 0.50}
+NARROW_STANDS_BACK: dict[str, float] = {"middle.proximal": 0.50}
 # And higher than a wide cube: (below this width, by this much). At the wide cube's height the ring pad
 # meets a 2.8 cm cube 0.5 mm inside its +x edge and the thumb's push tips it about 1.8° per millimetre of
 # shift: no swing shifts a 2.8-3.3 cm cube 1 cm under 15° of tilt. Raised, the pad meets it further inside
@@ -81,14 +81,14 @@ def pinch_raise_m(width_m: float) -> float:
 # cube shifted +9.4 mm with 9.1° of tilt. The narrow pinch is not formed for it yet (2.8-3.0 cm tip over).
 V3_PINCH_GRASP: dict[str, float] = {**PINCH_GRASP, "thumb.scaffold.1": 0.357, "thumb.tip": 0.214,
                                     "ring.proximal": 0.877, "ring.distal": 0.111}
+PINCHES = {"v2.3": PINCH_GRASP, "v3": V3_PINCH_GRASP}  # each hand of `hand.spec.HANDS` has its own pinch
 
 
 def grasp_actuation(grasp: str, width_m: float, hand: str = "v2.3") -> dict[str, float]:
     """The initial actuation an operator forms `grasp` with, for a cube of `width_m`, on that hand."""
-    pinch = V3_PINCH_GRASP if hand == "v3" else PINCH_GRASP
-    if grasp == "pinch" and width_m < NARROW_PINCH_M:
-        return {**pinch, "middle.proximal": NARROW_PINCH["middle.proximal"]}
-    return dict(pinch if grasp == "pinch" else GRASPS[grasp])
+    if grasp != "pinch":
+        return dict(GRASPS[grasp])
+    return {**PINCHES[hand], **(NARROW_STANDS_BACK if width_m < NARROW_PINCH_M else {})}
 
 
 @dataclass(frozen=True)
@@ -103,7 +103,7 @@ class CubeSceneConfig:
     sensor_noise_std: float = 0.0
     grasp: str = "palm"
     initial_actuation: dict[str, float] | None = None  # None: the grasp's own
-    hand: str = "v2.3"  # whose grasp (`hand.spec.HANDS`); the simulation is given that hand's spec
+    hand: str = "v2.3"  # which of `hand.spec.HANDS`: its spec (unless a scene is given another) and its pinch
 
     def __post_init__(self) -> None:
         if not 0.02 <= self.cube_width_m <= 0.07:
@@ -145,10 +145,11 @@ def cube_start_position(width_m: float, grasp: str = "palm") -> np.ndarray:
 class CubeScene(HandSimulation):
     """The hand holding a cube; `reset` forms the grasp again, deterministically for a seed."""
 
-    def __init__(self, config: CubeSceneConfig = CubeSceneConfig(), spec: HandSpec = DEFAULT_HAND,
+    def __init__(self, config: CubeSceneConfig = CubeSceneConfig(), spec: HandSpec | None = None,
                  seed: int | None = 0, world_scale: float = 1.0):
+        """`spec` None: the hand `config.hand` names; a spec given is a copy of the hand, to measure a change."""
         self.start_pose: Pose | None = None  # where the formed grasp holds the cube
-        super().__init__(spec, config.palm_inclination_deg, gravity=True,
+        super().__init__(HANDS[config.hand] if spec is None else spec, config.palm_inclination_deg, gravity=True,
                          sensor_noise_std=config.sensor_noise_std, seed=seed, world_scale=world_scale)
         self.config = config
         for name in config.disabled_actuators:

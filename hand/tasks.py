@@ -31,9 +31,9 @@ def _in_one_turn(deg: float) -> float:
     return 0.0 if turned >= 360.0 else turned  # -1e-20 % 360 rounds to 360.0
 
 
-Angle = Annotated[float, Field(allow_inf_nan=False), AfterValidator(_in_one_turn)]
+Angle = Annotated[float, AfterValidator(_in_one_turn)]  # finite, as every number of a scene (SceneBase)
 # a start moved further than 3 cm is another grasp, not a perturbation of this one
-Offset = Annotated[float, Field(ge=-0.03, le=0.03, allow_inf_nan=False)]
+Offset = Annotated[float, Field(ge=-0.03, le=0.03)]
 
 SEED_EFFECT = ("seed 0 is the scene as written; any other seed moves the object's start by up to "
                "±start_jitter_m in x and y (the palm's axes for the cube, the table's for the table; uniform, "
@@ -153,9 +153,8 @@ class CubeTask(Task):
             disabled_actuators=tuple(scene.disabled_actuators), cube_offset_m=tuple(float(v) for v in offset),
             cube_yaw_deg=scene.cube_yaw_deg, sensor_noise_std=scene.sensor_noise_std, grasp=scene.grasp,
             initial_actuation=dict(scene.initial_actuation) if scene.initial_actuation else None, hand=scene.hand)
-        spec = HANDS[scene.hand]
-        free = calibrate_hand(spec, cache_dir=cache_dir, show_progress=show_progress)
-        sim = Simulation(config, spec, seed=seed)
+        free = calibrate_hand(HANDS[scene.hand], cache_dir=cache_dir, show_progress=show_progress)
+        sim = Simulation(config, seed=seed)
         normaliser, empirical = _normalisers(sim, free)
         drop = DropStats(lambda: sim.object_world_position(CUBE)[2])
         return Rig(sim, Deformation(free, normaliser), free.fingerprint, restart=lambda: sim.reset(seed),

@@ -490,6 +490,7 @@ def test_scene_hand_v3_runs_the_longer_thumb_in_its_own_pinch_and_holds(calibrat
     """`scene.hand: v3` (the proposal in docs/hand.md): the rig is built on hand v3's spec, whose free model is
     its own, and the pinch is formed with v3's thumb and ring settings; it holds the 4.5 cm cube."""
     from funnels.cli import main
+    from hand.open_loop import find_shift, replay_shift_and_pass
     from hand.scenes import V3_PINCH_GRASP
     from hand.spec import HANDS
 
@@ -501,9 +502,7 @@ def test_scene_hand_v3_runs_the_longer_thumb_in_its_own_pinch_and_holds(calibrat
     summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert summary["held"] and summary["actuation"] == V3_PINCH_GRASP, summary
     assert {"thumb", "ring", "middle"} <= set(summary["contacts_n"]), summary
-    from hand.open_loop import find_shift, replay_shift_and_pass  # item 5 (b) and (c) on v3, by the cube
-
-    swing = find_shift(0.045, hand="v3")
+    swing = find_shift(0.045, hand="v3")  # item 5 (b) and (c) on v3, by the cube
     assert swing is not None
     result = replay_shift_and_pass(0.045, swing, hand="v3")
     assert result["shift"]["dx_mm"] >= 10.0 and result["pass"]["succeeded"], result

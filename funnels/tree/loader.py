@@ -178,6 +178,29 @@ class _Errors:
 
 
 # ------------------------------------------------------------------------------ entry points
+def _bounded_yaml(text: str) -> tuple[Any, _Lines]:
+    """YAML text parsed within MAX_DEPTH and MAX_NODES, or `_YamlProblem(line, message)` (no path: the caller's)."""
+    try:
+        root = yaml.compose(text, Loader=yaml.SafeLoader)
+        lines = _Lines(root)
+        if lines.problem is not None:
+            raise _YamlProblem(*lines.problem)
+        return yaml.safe_load(text), lines
+    except yaml.YAMLError as error:
+        mark = getattr(error, "problem_mark", None) or getattr(error, "context_mark", None)
+        problem = getattr(error, "problem", None) or str(error)
+        raise _YamlProblem(mark.line + 1 if mark else 1, f"YAML syntax: {problem}") from None
+    except RecursionError:  # PyYAML's composer recurses once per level
+        raise _YamlProblem(1, "nested deeper than the YAML parser can follow "
+                              f"(a sequence file needs a few levels, at most {MAX_DEPTH})") from None
+
+
+class _YamlProblem(Exception):
+    def __init__(self, line: int, message: str):
+        super().__init__(message)
+        self.line, self.message = line, message
+
+
 def read_yaml(path: Path, text: str | None = None) -> tuple[Any, _Lines]:
     if text is None:
         try:
@@ -196,20 +219,9 @@ def read_yaml(path: Path, text: str | None = None) -> tuple[Any, _Lines]:
             raise SequenceError([f"{path}:{line}: (file): not UTF-8 text (byte 0x{raw[error.start]:02x} at "
                                  f"offset {error.start}); a sequence file is YAML in UTF-8"]) from None
     try:
-        root = yaml.compose(text, Loader=yaml.SafeLoader)
-        lines = _Lines(root)
-        if lines.problem is not None:
-            line, problem = lines.problem
-            raise SequenceError([f"{path}:{line}: (file): {problem}"])
-        return yaml.safe_load(text), lines
-    except yaml.YAMLError as error:
-        mark = getattr(error, "problem_mark", None) or getattr(error, "context_mark", None)
-        line = mark.line + 1 if mark else 1
-        problem = getattr(error, "problem", None) or str(error)
-        raise SequenceError([f"{path}:{line}: (file): YAML syntax: {problem}"]) from None
-    except RecursionError:  # PyYAML's composer recurses once per level
-        raise SequenceError([f"{path}:1: (file): nested deeper than the YAML parser can follow "
-                             f"(a sequence file needs a few levels, at most {MAX_DEPTH})"]) from None
+        return _bounded_yaml(text)
+    except _YamlProblem as problem:
+        raise SequenceError([f"{path}:{problem.line}: (file): {problem.message}"]) from None
 
 
 def apply_override(data: dict[str, Any], assignment: str) -> tuple[Any, ...]:
@@ -223,12 +235,10 @@ def apply_override(data: dict[str, Any], assignment: str) -> tuple[Any, ...]:
     if not parts:
         raise SequenceError([f"--set {assignment}: empty key"])
     try:  # with the file's own bounds: a value nested 3000 deep or an alias bomb is no more welcome here
-        value, _ = read_yaml(Path("--set"), raw)
-    except SequenceError as error:
-        problem = error.errors[0].split("(file): ", 1)[-1]
-        if problem.startswith("YAML syntax"):
-            problem = "is not valid YAML"
-        raise SequenceError([f"--set {assignment}: value {problem}"]) from None
+        value, _ = _bounded_yaml(raw)
+    except _YamlProblem as problem:
+        said = "is not valid YAML" if problem.message.startswith("YAML syntax") else problem.message
+        raise SequenceError([f"--set {assignment}: value {said}"]) from None
     node: Any = data
     written: list[Any] = []
     for i, part in enumerate(parts):

@@ -14,11 +14,11 @@ from pydantic import AfterValidator, BaseModel, ConfigDict, Field, create_model,
 
 
 class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)  # .nan, .inf: no field wants them
+    # YAML reads .nan and .inf as numbers; no field of a sequence file wants them
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
-Fraction = Annotated[float, Field(ge=0.0, le=1.0, allow_inf_nan=False)]
-Finite = Annotated[float, Field(allow_inf_nan=False)]  # YAML reads .nan and .inf as numbers; no field wants them
+Fraction = Annotated[float, Field(ge=0.0, le=1.0)]
 NAME_PATTERN = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,79}")
 
 
@@ -82,7 +82,7 @@ class FunnelSpec(Strict):
 
     type: Literal["funnel"]
     demo: Demo | None = None
-    target: dict[str, Finite] | None = Field(None, description="an explicit Δs target per dimension")
+    target: dict[str, float] | None = Field(None, description="an explicit Δs target per dimension")
     target_dims: list[str] = Field(min_length=1, description="sensor names; * and ? match")
     actuators: list[str] = Field(min_length=1)
     threshold: float = Field(0.05, gt=0.0, le=10.0, description="success when ‖e‖ (normalised) is below")
