@@ -6,10 +6,10 @@ Each path is found by a deterministic search and judged by the cube, never by a 
   and still held (a last step that overshoots the tilt is taken again by half); if no swing does, the
   thumb is rolled a little first (ROLL_ASSISTS) and the swing searched again. Then the found path is
   replayed in a new scene and held for a second, and judged again.
-- **pass**: from the shifted cube, fold the palm a little (the palm bellows at PASS_PALM, which
-  brings the little finger in towards the thumb, as on the RH3), curl the little finger as the ring
-  finger is curled in the pinch, deflate the ring finger (the paper's gait), then ease the swing
-  (PASS_SWING_EASE): the cube must end on the little finger, off the ring finger, still held by the
+- **pass** (each hand's, `PASSES`): from the shifted cube, fold the palm a little (the palm bellows,
+  which brings the little finger in towards the thumb, as on the RH3), curl the little finger (on
+  v2.3 as the ring finger is curled in the pinch), deflate the ring finger (the paper's gait), then
+  ease the swing: the cube must end on the little finger, off the ring finger, still held by the
   thumb, not dropped.
 
 These are not the skills: they show that the funnels have something to learn.
@@ -49,6 +49,24 @@ PASS_PALM = 0.3
 # the judge. Eased to half, all 45 widths of docs/hand.md from 2.8 to 6.0 cm end tilted 5.3-12.9°, still
 # held by the thumb and the little finger (`scripts/open_loop_paths.py`; 0.7 of the swing: 6.3-15.0°, a probe).
 PASS_SWING_EASE = 0.5
+
+
+@dataclass(frozen=True)
+class Pass:
+    """How one hand passes the shifted cube to the little finger: the palm bellows' fold, the little finger's curl
+    (None: as the ring finger is curled in the pinch) and the swing kept, as a fraction of the shift's."""
+
+    palm: float = PASS_PALM
+    little: tuple[float, float] | None = None  # (proximal, distal)
+    swing_ease: float = PASS_SWING_EASE
+
+
+# Hand v3 (session 15): its pinch holds the cube higher and its thumb pushes less (0.6-0.7 N at 2.8 cm), so
+# with v2.3's pass the little finger meets a narrow cube below its centre and tips it over as the ring lets
+# go (2.8 cm: tilted 21-99° in 48 settings of the fold, the little finger's curl, the ring's deflation rate
+# and the ease). Found with its narrow pinch (`hand.scenes.V3_NARROW_PINCH_GRASP`): the palm folded further,
+# the little finger curled less, the swing eased less; it passes every width from 2.8 to 6.0 cm tried.
+PASSES = {"v2.3": Pass(), "v3": Pass(palm=0.52, little=(0.683, 0.054), swing_ease=0.78)}
 
 
 @dataclass(frozen=True)
@@ -180,14 +198,18 @@ def find_shift_path(width_m: float, inclination_deg: float = 0.0, hand: str = "v
 
 def replay_shift_and_pass(width_m: float, swing: float, inclination_deg: float = 0.0, hold_s: float = 1.0,
                           cube_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0),
-                          pass_palm: float = PASS_PALM, pass_swing_ease: float = PASS_SWING_EASE,
+                          pass_palm: float | None = None, pass_swing_ease: float | None = None,
                           roll: float = 0.0, hand: str = "v2.3") -> dict[str, object]:
     """The found swing (after the found roll) from a new grasp, held; then the pass to the little finger.
     Judged by the cube.
 
-    The pass: the palm folds to `pass_palm`, the little finger curls as the ring finger is curled, the
-    ring finger deflates (the gait), and the thumb eases its swing to `pass_swing_ease` of the shift's.
+    The pass is the hand's (`PASSES`): the palm folds to `pass_palm`, the little finger curls (as the ring
+    finger is curled, unless the hand's pass says how far), the ring finger deflates (the gait), and the thumb
+    eases its swing to `pass_swing_ease` of the shift's. `pass_palm` and `pass_swing_ease` None: the hand's.
     """
+    way = PASSES[hand]
+    pass_palm = way.palm if pass_palm is None else pass_palm
+    pass_swing_ease = way.swing_ease if pass_swing_ease is None else pass_swing_ease
     scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, palm_inclination_deg=inclination_deg,
                                       cube_offset_m=cube_offset_m, hand=hand))
     try:
@@ -197,11 +219,12 @@ def replay_shift_and_pass(width_m: float, swing: float, inclination_deg: float =
         scene.advance(hold_s)
         shift = motion(scene, start)
         out: dict[str, object] = {"shift": {**shift.as_dict(), "succeeded": _shifted(shift)}}
-        ring = {n: float(actuation[scene.actuators.index(n)]) for n in ("ring.proximal", "ring.distal")}
+        ring = tuple(float(actuation[scene.actuators.index(n)]) for n in ("ring.proximal", "ring.distal"))
+        little = ring if way.little is None else way.little  # by default curled as the ring finger is
         try:
             ramp_to(scene, actuation, "palm", pass_palm, 0.1)
-            ramp_to(scene, actuation, "little.proximal", ring["ring.proximal"], 0.1)  # curled as the ring finger is
-            ramp_to(scene, actuation, "little.distal", ring["ring.distal"], 0.1)
+            ramp_to(scene, actuation, "little.proximal", little[0], 0.1)
+            ramp_to(scene, actuation, "little.distal", little[1], 0.1)
             ramp_to(scene, actuation, "ring.distal", 0.0, 0.1)  # the gait: deflate both ring chambers
             ramp_to(scene, actuation, "ring.proximal", 0.0, 0.1)
             ramp_to(scene, actuation, SWING, swing * pass_swing_ease, SWING_STEP)  # the little finger holds it now

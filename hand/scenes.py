@@ -66,29 +66,56 @@ NARROW_STANDS_BACK: dict[str, float] = {"middle.proximal": 0.50}
 NARROW_PINCH_RAISES_M: tuple[tuple[float, float], ...] = ((0.031, 0.012), (NARROW_PINCH_M, 0.009))
 
 
-def pinch_raise_m(width_m: float) -> float:
-    """How much higher than a wide cube the operator pinches a cube of `width_m` (0 for a wide one)."""
-    for below_m, raise_m in NARROW_PINCH_RAISES_M:
-        if width_m < below_m:
-            return raise_m
-    return 0.0
+@dataclass(frozen=True)
+class Pinch:
+    """How the operator pinches a cube on one hand: the actuation for a wide and for a narrow cube (under
+    `NARROW_PINCH_M`), and how much higher than a wide cube a narrow one is held: (below this width, this much)."""
+
+    wide: dict[str, float]
+    narrow: dict[str, float]
+    narrow_raises_m: tuple[tuple[float, float], ...]
+
+    def actuation(self, width_m: float) -> dict[str, float]:
+        return dict(self.narrow if width_m < NARROW_PINCH_M else self.wide)
+
+    def raise_m(self, width_m: float) -> float:
+        for below_m, raise_m in self.narrow_raises_m:
+            if width_m < below_m:
+                return raise_m
+        return 0.0
 
 
 # Hand v3's pinch (`hand.spec.HANDS`): its longer thumb squeezes less for the same flex, and a tip curled less
 # meets the cube so that no reading twitches. Found by a random search of 40 settings of the flex, the tip and
 # the ring finger's two chambers, each judged by the clamp's step response and by the shift funnel at 4.5 cm
 # (docs/hand.md): the one with every reading at 0.954 of its change within a period, none reversed, and the
-# cube shifted +9.4 mm with 9.1° of tilt. The narrow pinch is not formed for it yet (2.8-3.0 cm tip over).
+# cube shifted +9.4 mm with 9.1° of tilt.
 V3_PINCH_GRASP: dict[str, float] = {**PINCH_GRASP, "thumb.scaffold.1": 0.357, "thumb.tip": 0.214,
                                     "ring.proximal": 0.877, "ring.distal": 0.111}
-PINCHES = {"v2.3": PINCH_GRASP, "v3": V3_PINCH_GRASP}  # each hand of `hand.spec.HANDS` has its own pinch
+# And its narrow pinch (session 15, `python scripts/narrow_pinch_search.py`). v2.3's narrow settings on v3 put
+# the thumb on the cube's top edge (2.8 cm: it pushes 12.4 mm above the centre, the ring 1.8 mm below), and of
+# 185 random pinches at v2.3's height (0-18 mm higher than a wide cube) none shifted and passed a 2.8 cm cube:
+# 140 did not shift it. Held 18-32 mm higher, with the thumb flexed more (0.45-0.6) and its tip curled less,
+# the pad meets the cube's side near its middle; 6 of 105 random pinches there passed a 2.8 cm cube, and this
+# one passes every width from 2.8 to 3.75 cm (11 widths) and holds them at every inclination tried.
+V3_NARROW_PINCH_GRASP: dict[str, float] = {**V3_PINCH_GRASP, "middle.proximal": 0.51, "thumb.scaffold.1": 0.472,
+                                           "thumb.tip": 0.128, "ring.proximal": 0.829, "ring.distal": 0.095}
+PINCHES = {  # each hand of `hand.spec.HANDS` has its own pinch
+    "v2.3": Pinch(PINCH_GRASP, {**PINCH_GRASP, **NARROW_STANDS_BACK}, NARROW_PINCH_RAISES_M),
+    "v3": Pinch(V3_PINCH_GRASP, V3_NARROW_PINCH_GRASP, ((NARROW_PINCH_M, 0.0215),)),
+}
+
+
+def pinch_raise_m(width_m: float, hand: str = "v2.3") -> float:
+    """How much higher than a wide cube the operator pinches a cube of `width_m` on `hand` (0 for a wide one)."""
+    return PINCHES[hand].raise_m(width_m)
 
 
 def grasp_actuation(grasp: str, width_m: float, hand: str = "v2.3") -> dict[str, float]:
     """The initial actuation an operator forms `grasp` with, for a cube of `width_m`, on that hand."""
     if grasp != "pinch":
         return dict(GRASPS[grasp])
-    return {**PINCHES[hand], **(NARROW_STANDS_BACK if width_m < NARROW_PINCH_M else {})}
+    return PINCHES[hand].actuation(width_m)
 
 
 @dataclass(frozen=True)
@@ -128,14 +155,14 @@ def initial_actuation_vector(spec: HandSpec, values: dict[str, float]) -> np.nda
     return a
 
 
-def cube_start_position(width_m: float, grasp: str = "palm") -> np.ndarray:
+def cube_start_position(width_m: float, grasp: str = "palm", hand: str = "v2.3") -> np.ndarray:
     """Cube centre in the palm frame: resting on the palm, or (pinch) between thumb and fingertip pads.
 
     Its far face 1 mm short of the finger roots; a cube too wide for the gap between thumb pad
     and finger roots rests with its near face 1 mm from the thumb pad, over the finger roots.
     """
     if grasp == "pinch":
-        return np.array([-0.002, PINCH_PAD_Y_M - 0.001 - width_m / 2, PINCH_Z_M + pinch_raise_m(width_m)])
+        return np.array([-0.002, PINCH_PAD_Y_M - 0.001 - width_m / 2, PINCH_Z_M + pinch_raise_m(width_m, hand)])
     thumb_pad_y, finger_root_y = -0.004, 0.049
     y = finger_root_y - 0.001 - width_m / 2
     y = max(y, thumb_pad_y + 0.001 + width_m / 2)
@@ -161,7 +188,7 @@ class CubeScene(HandSimulation):
         cfg = self.config
         width = cfg.cube_width_m
         mass = PLASTIC_DENSITY_KG_M3 * width**3
-        position = cube_start_position(width, cfg.grasp) + np.asarray(cfg.cube_offset_m)
+        position = cube_start_position(width, cfg.grasp, cfg.hand) + np.asarray(cfg.cube_offset_m)
         rotation = Rotation.from_euler("z", cfg.cube_yaw_deg, degrees=True)
         self.start_pose = None
         self.add_box(CUBE, (width, width, width), mass, position, rotation)

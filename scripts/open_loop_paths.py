@@ -4,7 +4,8 @@ For each width (default: the paper's 2.8, 4.5 and 6.0 cm) it searches the thumb'
 the pinched cube 1 cm towards the little finger, after a little roll if the swing alone does not
 (`hand/open_loop.py` says how; the row's `roll`), replays it in a
 new scene, then passes the cube to the little finger by deflating the ring finger, the thumb easing
-its swing to `--pass-swing-ease` of the shift's once the little finger has it (1: held). One JSON
+its swing to `--pass-swing-ease` of the shift's once the little finger has it (1: held; the hand's pass by
+default, `hand.open_loop.PASSES`). One JSON
 line per width, in order; deterministic.
 
     python scripts/open_loop_paths.py [--widths 0.028 0.045 0.06] [--inclination 0] [--pass-swing-ease 0.5]
@@ -22,7 +23,7 @@ from hand.open_loop import PASS_SWING_EASE, ROLL_ASSISTS, find_shift_path, repla
 from hand.spec import HANDS
 
 
-def path(width: float, inclination: float, ease: float, hand: str = "v2.3") -> dict[str, object]:
+def path(width: float, inclination: float, ease: float | None, hand: str = "v2.3") -> dict[str, object]:
     found = find_shift_path(width, inclination, hand)
     swing, roll = found if found else (None, None)
     row: dict[str, object] = {"width_m": width, "inclination_deg": inclination, "hand": hand, "swing": swing,
@@ -39,8 +40,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--widths", type=float, nargs="+", default=[0.028, 0.045, 0.06])
     parser.add_argument("--inclination", type=float, default=0.0, help="palm inclination, degrees")
-    parser.add_argument("--pass-swing-ease", type=float, default=PASS_SWING_EASE,
-                        help="the swing after the pass, as a fraction of the shift's (1: held)")
+    parser.add_argument("--pass-swing-ease", type=float, default=None,
+                        help="the swing after the pass, as a fraction of the shift's (1: held; default: the hand's, "
+                             f"{PASS_SWING_EASE} on v2.3)")
     parser.add_argument("--hand", choices=sorted(HANDS), default="v2.3", help="the simulated hand (hand.spec.HANDS)")
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args()

@@ -135,8 +135,8 @@ def test_cube_deforms_the_fingers_it_touches_and_no_others():
     free.close()
 
 
-def _holds(width_m: float, inclination: float, drift_m: float) -> None:
-    scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, palm_inclination_deg=inclination))
+def _holds(width_m: float, inclination: float, drift_m: float, hand: str = "v2.3") -> None:
+    scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, palm_inclination_deg=inclination, hand=hand))
     start = scene.cube_pose().position_m
     scene.advance(10.0)
     assert np.linalg.norm(scene.cube_pose().position_m - start) < drift_m
@@ -506,6 +506,28 @@ def test_scene_hand_v3_runs_the_longer_thumb_in_its_own_pinch_and_holds(calibrat
     assert swing is not None
     result = replay_shift_and_pass(0.045, swing, hand="v3")
     assert result["shift"]["dx_mm"] >= 10.0 and result["pass"]["succeeded"], result
+
+
+@pytest.mark.parametrize(("width_m", "inclination"), [(0.028, 270.0), (0.036, 90.0)])
+def test_hand_v3s_narrow_pinch_holds_a_narrow_cube_and_the_swing_and_its_pass_move_it(width_m, inclination):
+    """Hand v3's own narrow pinch (`V3_NARROW_PINCH_GRASP`, 21.5 mm higher than a wide cube): v2.3's narrow settings
+    on v3 put the thumb on the cube's top edge, and no swing then shifted and passed a 2.8 cm cube. In v3's, the
+    cube holds between the thumb and the ring pad (the middle finger stands back), a swing shifts it 1 cm and v3's
+    pass (`PASSES["v3"]`) leaves it on the little finger, untilted: item 5 (d) on v3, judged by the cube."""
+    from hand.open_loop import PASSES, find_shift, replay_shift_and_pass
+    from hand.scenes import V3_NARROW_PINCH_GRASP, grasp_actuation, pinch_raise_m
+
+    assert grasp_actuation("pinch", width_m, "v3") == V3_NARROW_PINCH_GRASP
+    assert pinch_raise_m(width_m, "v3") == pytest.approx(0.0215) and pinch_raise_m(0.045, "v3") == 0.0
+    assert PASSES["v3"] != PASSES["v2.3"]
+    _holds(width_m, inclination, 0.003, hand="v3")
+    swing = find_shift(width_m, hand="v3")
+    assert swing is not None and 0.0 < swing <= 0.6
+    result = replay_shift_and_pass(width_m, swing, hand="v3")
+    shift, passed = result["shift"], result["pass"]
+    assert shift["dx_mm"] >= 10.0 and shift["tilt_deg"] < 15.0 and shift["held"], shift
+    assert passed["succeeded"] and "little" in passed["contacts_n"] and "ring" not in passed["contacts_n"], passed
+    assert passed["tilt_deg"] < 15.0 and passed["dz_mm"] > -10.0, passed  # not dropped onto the palm
 
 
 def test_a_world_twenty_times_larger_holds_the_same_hand_in_the_same_poses():
