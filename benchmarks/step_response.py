@@ -12,6 +12,7 @@ control period, and whether the change ever went the wrong way first (a sign rev
         [--twist-stiffness 0.06 --twist-decay 120]   (hand v2.2's twist knots; docs/hand.md, "v2.3")
         [--valve-ramp 0.08]   (the valves' flow builds up over 80 ms for the steps; the grasp is formed as always)
         [--world-scale 20]   (the same hand in a world 20 times larger, as SoMo runs Bullet)
+        [--hand v3]   (another hand of hand.spec.HANDS, in its own pinch)
         [--metacarpal-mm 36 --pinch thumb.scaffold.1=0.35 thumb.tip=0.2]   (another thumb, another clamp)
         [--trace ACTUATOR SENSOR]...   (instead of the table: how that sensor moves, every 10 ms)
 """
@@ -29,7 +30,7 @@ import numpy as np
 from hand.scenes import CUBE, CubeScene, CubeSceneConfig, grasp_actuation, initial_actuation_vector
 from hand.sensors import nominal_ranges
 from hand.simulation import HandSimulation
-from hand.spec import DEFAULT_HAND, HandSpec
+from hand.spec import DEFAULT_HAND, HANDS, HandSpec
 
 PERIOD_S, SETTLED_S, SAMPLE_S = 0.2, 2.0, 0.01
 MOVED = 0.02  # of the nominal span: smaller changes are not judged
@@ -74,24 +75,27 @@ def judge(change: np.ndarray, span: np.ndarray) -> list[tuple[int, float, bool]]
 
 
 def scenes(conditions: list[str], spec: HandSpec, world_scale: float = 1.0,
-           pinch: dict[str, float] | None = None) -> Iterator[tuple[str, HandSimulation, np.ndarray]]:
-    """The free hand and the 4.5 cm pinch; `pinch` changes some of the pinch's actuation (another grasp)."""
+           pinch: dict[str, float] | None = None,
+           hand: str = "v2.3") -> Iterator[tuple[str, HandSimulation, np.ndarray]]:
+    """The free hand and the 4.5 cm pinch, formed as `hand`'s; `pinch` changes some of its actuation (another grasp)."""
     if "free" in conditions:
         sim = HandSimulation(spec, gravity=True, world_scale=world_scale)
         yield "free", sim, np.full(len(spec.actuators), 0.3)
         sim.close()
     if "clamp" in conditions:
-        actuation = {**grasp_actuation("pinch", 0.045), **pinch} if pinch else None
-        scene = CubeScene(CubeSceneConfig(grasp="pinch", initial_actuation=actuation), spec, world_scale=world_scale)
+        actuation = {**grasp_actuation("pinch", 0.045, hand), **pinch} if pinch else None
+        scene = CubeScene(CubeSceneConfig(grasp="pinch", initial_actuation=actuation, hand=hand), spec,
+                          world_scale=world_scale)
         yield "clamp", scene, initial_actuation_vector(spec, scene.config.actuation)
         scene.close()
 
 
 def trace(spec: HandSpec, conditions: list[str], steps: list[float], pairs: list[list[str]],
-          valve_ramp_s: float = 0.0, world_scale: float = 1.0, pinch: dict[str, float] | None = None) -> None:
+          valve_ramp_s: float = 0.0, world_scale: float = 1.0, pinch: dict[str, float] | None = None,
+          hand: str = "v2.3") -> None:
     """Print each (actuator, sensor) pair's response, sample by sample; the last line is JSON."""
     traces: dict[str, dict[str, object]] = {}
-    for condition, sim, base in scenes(conditions, spec, world_scale, pinch):
+    for condition, sim, base in scenes(conditions, spec, world_scale, pinch, hand):
         span = nominal_ranges(spec, sim.model)
         for actuator, sensor in pairs:
             k = spec.sensors.index(sensor)
@@ -122,6 +126,8 @@ def main() -> None:
                         help="the valves' flow builds up over this long, s (0: at once, as the hand runs)")
     parser.add_argument("--world-scale", type=float, default=1.0,
                         help="PyBullet's lengths this many times the hand's (forces ×X, torques and inertias ×X²)")
+    parser.add_argument("--hand", choices=sorted(HANDS), default="v2.3",
+                        help="the simulated hand (hand.spec.HANDS), in its own pinch")
     parser.add_argument("--metacarpal-mm", type=float, default=None,
                         help="a copy of the hand with this rigid link between the thumb's scaffold and tip (12)")
     parser.add_argument("--pinch", nargs="+", metavar="ACTUATOR=VALUE", default=[],
@@ -131,7 +137,7 @@ def main() -> None:
                              f"{SAMPLE_S * 1000:.0f} ms for 0.25 s, as fractions of its settled change (repeatable)")
     args = parser.parse_args()
 
-    hand = DEFAULT_HAND.with_soft_chains(twist_stiffness_nm_per_rad=args.twist_stiffness)
+    hand = HANDS[args.hand].with_soft_chains(twist_stiffness_nm_per_rad=args.twist_stiffness)
     if args.metacarpal_mm:
         hand = hand.with_thumb(metacarpal_length_m=args.metacarpal_mm / 1000)
     pinch = {name: float(value) for name, value in (kv.split("=", 1) for kv in args.pinch)}
@@ -142,14 +148,14 @@ def main() -> None:
                                        velocity_decay_twist_per_s=args.twist_decay))
     names = spec.sensors
     if args.trace:
-        trace(spec, args.conditions, args.steps, args.trace, args.valve_ramp, args.world_scale, pinch)
+        trace(spec, args.conditions, args.steps, args.trace, args.valve_ramp, args.world_scale, pinch, args.hand)
         return
     t0 = time.perf_counter()
     worst, reversals, judged = 1.0, [], 0
     print(f"{'condition':<7} {'actuator':<18} {'step':>5}  {'sensors':>7}  {'min fraction':>12}  worst sensor"
           f"{'':<14} reversals")
     formed: dict[str, float] = {}
-    for condition, sim, base in scenes(args.conditions, spec, args.world_scale, pinch):
+    for condition, sim, base in scenes(args.conditions, spec, args.world_scale, pinch, args.hand):
         span = nominal_ranges(spec, sim.model)
         if isinstance(sim, CubeScene):
             formed = {k: round(v, 2) for k, v in sim.contacts(CUBE).items()}  # the clamp as formed, at rest
@@ -172,7 +178,8 @@ def main() -> None:
                       "angular_damping": args.angular_damping, "valve_full_fill_s": args.valve,
                       "twist_stiffness": args.twist_stiffness, "twist_decay": args.twist_decay,
                       "valve_ramp_s": args.valve_ramp, "world_scale": args.world_scale,
-                      "metacarpal_mm": round(spec.thumb.metacarpal_length_m * 1000, 2), "pinch": pinch,
+                      "hand": args.hand, "metacarpal_mm": round(spec.thumb.metacarpal_length_m * 1000, 2),
+                      "pinch": pinch,
                       "wall_s": round(time.perf_counter() - t0, 1)}))
 
 
