@@ -7,6 +7,7 @@ held in place (gravity off) while the hand inflates to the initial actuation, th
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -69,45 +70,49 @@ NARROW_PINCH_RAISES_M: tuple[tuple[float, float], ...] = ((0.031, 0.012), (NARRO
 @dataclass(frozen=True)
 class Pinch:
     """How the operator pinches a cube on one hand: the actuation for a wide and for a narrow cube (under
-    `NARROW_PINCH_M`), and how much higher than a wide cube a narrow one is held: (below this width, this much)."""
+    `NARROW_PINCH_M`), and how much higher than `PINCH_Z_M` the cube is held: (below this width, this much), in
+    order; 0 for a cube wider than the last."""
 
     wide: dict[str, float]
     narrow: dict[str, float]
-    narrow_raises_m: tuple[tuple[float, float], ...]
+    raises_m: tuple[tuple[float, float], ...]
 
     def actuation(self, width_m: float) -> dict[str, float]:
         return dict(self.narrow if width_m < NARROW_PINCH_M else self.wide)
 
     def raise_m(self, width_m: float) -> float:
-        for below_m, raise_m in self.narrow_raises_m:
+        for below_m, raise_m in self.raises_m:
             if width_m < below_m:
                 return raise_m
         return 0.0
 
 
-# Hand v3's pinch (`hand.spec.HANDS`): its longer thumb squeezes less for the same flex, and a tip curled less
-# meets the cube so that no reading twitches. Found by a random search of 40 settings of the flex, the tip and
-# the ring finger's two chambers, each judged by the clamp's step response and by the shift funnel at 4.5 cm
-# (docs/hand.md): the one with every reading at 0.954 of its change within a period, none reversed, and the
-# cube shifted +9.4 mm with 9.1° of tilt.
-V3_PINCH_GRASP: dict[str, float] = {**PINCH_GRASP, "thumb.scaffold.1": 0.357, "thumb.tip": 0.214,
-                                    "ring.proximal": 0.877, "ring.distal": 0.111}
-# And its narrow pinch (session 15, `python scripts/narrow_pinch_search.py`). v2.3's narrow settings on v3 put
-# the thumb on the cube's top edge (2.8 cm: it pushes 12.4 mm above the centre, the ring 1.8 mm below), and of
-# 185 random pinches at v2.3's height (0-18 mm higher than a wide cube) none shifted and passed a 2.8 cm cube:
-# 140 did not shift it. Held 18-32 mm higher, with the thumb flexed more (0.45-0.6) and its tip curled less,
-# the pad meets the cube's side near its middle; 6 of 105 random pinches there passed a 2.8 cm cube, and this
-# one passes every width from 2.8 to 3.75 cm (11 widths) and holds them at every inclination tried.
-V3_NARROW_PINCH_GRASP: dict[str, float] = {**V3_PINCH_GRASP, "middle.proximal": 0.51, "thumb.scaffold.1": 0.472,
-                                           "thumb.tip": 0.128, "ring.proximal": 0.829, "ring.distal": 0.095}
+# Hand v3 (`hand.spec.HANDS`, session 15). Its longer thumb comes over the cube from above: at v2.3's height and
+# with session 14's settings (flex 0.357, tip 0.214, ring 0.877 / 0.111) the tip hooks the cube's top edge (it
+# pushes 21.3 mm above the centre of a 4.5 cm cube, 12.4 mm above a 2.8 cm one's), at 5.1-5.7 cm with 3-43 N,
+# and 5 of 60 random holds at 5.4-5.7 cm drifted 6.5-20 mm (`funnels scene ... --hold-s 10`). Held higher,
+# with the thumb flexed more and its tip curled less, its pad meets the cube's side. Both pinches were found by
+# random searches (docs/hand.md, "Hand v3's pinch"):
+# - the wide one, of 40 judged by the clamp's step response (`benchmarks/step_response.py --hand v3`), is the
+#   only one with no reading reversed and every reading at least 0.90 of its change within a period (0.916);
+#   it then held 3.8-6.0 cm cubes at 0, 140, 224 and 344° with no drift;
+# - the narrow one (the middle finger standing back), of 290 judged by the open-loop shift and pass at 2.8 cm: at
+#   v2.3's height (0-18 mm above the wide pinch) none of 185 passed, 140 did not even shift it; 18-32 mm higher,
+#   6 of 105 did, and this one shifts and passes every width from 2.8 to 3.75 cm (11 widths) and holds them at
+#   every inclination tried.
+V3_PINCH_GRASP: dict[str, float] = {**PINCH_GRASP, "middle.proximal": 0.813, "middle.distal": 0.135,
+                                    "ring.proximal": 0.791, "ring.distal": 0.144,
+                                    "thumb.tip": 0.127, "thumb.scaffold.1": 0.427}
+V3_NARROW_PINCH_GRASP: dict[str, float] = {**PINCH_GRASP, "middle.proximal": 0.51, "ring.proximal": 0.829,
+                                           "ring.distal": 0.095, "thumb.tip": 0.128, "thumb.scaffold.1": 0.472}
 PINCHES = {  # each hand of `hand.spec.HANDS` has its own pinch
     "v2.3": Pinch(PINCH_GRASP, {**PINCH_GRASP, **NARROW_STANDS_BACK}, NARROW_PINCH_RAISES_M),
-    "v3": Pinch(V3_PINCH_GRASP, V3_NARROW_PINCH_GRASP, ((NARROW_PINCH_M, 0.0215),)),
+    "v3": Pinch(V3_PINCH_GRASP, V3_NARROW_PINCH_GRASP, ((NARROW_PINCH_M, 0.0215), (math.inf, 0.0257))),
 }
 
 
 def pinch_raise_m(width_m: float, hand: str = "v2.3") -> float:
-    """How much higher than a wide cube the operator pinches a cube of `width_m` on `hand` (0 for a wide one)."""
+    """How much higher than `PINCH_Z_M` the operator pinches a cube of `width_m` on `hand` (v2.3: 0 for a wide one)."""
     return PINCHES[hand].raise_m(width_m)
 
 

@@ -518,7 +518,7 @@ def test_hand_v3s_narrow_pinch_holds_a_narrow_cube_and_the_swing_and_its_pass_mo
     from hand.scenes import V3_NARROW_PINCH_GRASP, grasp_actuation, pinch_raise_m
 
     assert grasp_actuation("pinch", width_m, "v3") == V3_NARROW_PINCH_GRASP
-    assert pinch_raise_m(width_m, "v3") == pytest.approx(0.0215) and pinch_raise_m(0.045, "v3") == 0.0
+    assert pinch_raise_m(width_m, "v3") == pytest.approx(0.0215) and pinch_raise_m(0.045, "v3") == pytest.approx(0.0257)
     assert PASSES["v3"] != PASSES["v2.3"]
     _holds(width_m, inclination, 0.003, hand="v3")
     swing = find_shift(width_m, hand="v3")
