@@ -30,7 +30,7 @@ import numpy as np
 from hand.scenes import CUBE, CubeScene, CubeSceneConfig, grasp_actuation, initial_actuation_vector
 from hand.sensors import nominal_ranges
 from hand.simulation import HandSimulation
-from hand.spec import DEFAULT_HAND, HANDS, HandSpec
+from hand.spec import DEFAULT_HAND, DEFAULT_HAND_NAME, HANDS, HandSpec
 
 PERIOD_S, SETTLED_S, SAMPLE_S = 0.2, 2.0, 0.01
 MOVED = 0.02  # of the nominal span: smaller changes are not judged
@@ -76,7 +76,7 @@ def judge(change: np.ndarray, span: np.ndarray) -> list[tuple[int, float, bool]]
 
 def scenes(conditions: list[str], spec: HandSpec, world_scale: float = 1.0,
            pinch: dict[str, float] | None = None,
-           hand: str = "v2.3") -> Iterator[tuple[str, HandSimulation, np.ndarray]]:
+           hand: str = DEFAULT_HAND_NAME) -> Iterator[tuple[str, HandSimulation, np.ndarray]]:
     """The free hand and the 4.5 cm pinch, formed as `hand`'s; `pinch` changes some of its actuation (another grasp)."""
     if "free" in conditions:
         sim = HandSimulation(spec, gravity=True, world_scale=world_scale)
@@ -92,7 +92,7 @@ def scenes(conditions: list[str], spec: HandSpec, world_scale: float = 1.0,
 
 def trace(spec: HandSpec, conditions: list[str], steps: list[float], pairs: list[list[str]],
           valve_ramp_s: float = 0.0, world_scale: float = 1.0, pinch: dict[str, float] | None = None,
-          hand: str = "v2.3") -> None:
+          hand: str = DEFAULT_HAND_NAME) -> None:
     """Print each (actuator, sensor) pair's response, sample by sample; the last line is JSON."""
     traces: dict[str, dict[str, object]] = {}
     for condition, sim, base in scenes(conditions, spec, world_scale, pinch, hand):
@@ -126,7 +126,7 @@ def main() -> None:
                         help="the valves' flow builds up over this long, s (0: at once, as the hand runs)")
     parser.add_argument("--world-scale", type=float, default=1.0,
                         help="PyBullet's lengths this many times the hand's (forces ×X, torques and inertias ×X²)")
-    parser.add_argument("--hand", choices=sorted(HANDS), default="v2.3",
+    parser.add_argument("--hand", choices=sorted(HANDS), default=DEFAULT_HAND_NAME,
                         help="the simulated hand (hand.spec.HANDS), in its own pinch")
     parser.add_argument("--metacarpal-mm", type=float, default=None,
                         help="a copy of the hand with this rigid link between the thumb's scaffold and tip (12)")

@@ -28,6 +28,7 @@ from funnels.plant import PlantFault
 from funnels.tree.rig import turn_figures_deg
 from hand.scenes import CUBE, CubeScene, CubeSceneConfig
 from hand.simulation import Pose
+from hand.spec import DEFAULT_HAND_NAME
 
 PERIOD_S = 0.2
 SWING = "thumb.scaffold.2"
@@ -142,7 +143,7 @@ def _shifted(motion_: CubeMotion) -> bool:
 
 def find_shift(width_m: float, inclination_deg: float = 0.0, max_swing: float = 0.6,
                cube_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0), roll: float = 0.0,
-               hand: str = "v2.3") -> float | None:
+               hand: str = DEFAULT_HAND_NAME) -> float | None:
     """The smallest swing (a multiple of the step, or of half a step) that shifts the cube 1 cm, or None.
 
     A narrow cube tilts about 1.3° per millimetre as it shifts, so the window between 1 cm and the
@@ -181,7 +182,8 @@ def find_shift(width_m: float, inclination_deg: float = 0.0, max_swing: float = 
         scene.close()
 
 
-def find_shift_path(width_m: float, inclination_deg: float = 0.0, hand: str = "v2.3") -> tuple[float, float] | None:
+def find_shift_path(width_m: float, inclination_deg: float = 0.0,
+                    hand: str = DEFAULT_HAND_NAME) -> tuple[float, float] | None:
     """(swing, roll): the swing alone if it shifts the cube (`find_shift`), else with the thumb rolled first.
 
     The swing's push tips a narrow cube about 1.3° a millimetre; rolled a little first, the thumb tips it
@@ -199,7 +201,7 @@ def find_shift_path(width_m: float, inclination_deg: float = 0.0, hand: str = "v
 def replay_shift_and_pass(width_m: float, swing: float, inclination_deg: float = 0.0, hold_s: float = 1.0,
                           cube_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0),
                           pass_palm: float | None = None, pass_swing_ease: float | None = None,
-                          roll: float = 0.0, hand: str = "v2.3") -> dict[str, object]:
+                          roll: float = 0.0, hand: str = DEFAULT_HAND_NAME) -> dict[str, object]:
     """The found swing (after the found roll) from a new grasp, held; then the pass to the little finger.
     Judged by the cube.
 

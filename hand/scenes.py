@@ -15,7 +15,7 @@ from scipy.spatial.transform import Rotation
 
 from funnels.plant import PlantFault
 from hand.simulation import HandSimulation, Pose
-from hand.spec import HANDS, HandSpec
+from hand.spec import DEFAULT_HAND_NAME, HANDS, HandSpec
 
 CUBE = "cube"
 LOST_DISTANCE_M = 0.06
@@ -111,12 +111,12 @@ PINCHES = {  # each hand of `hand.spec.HANDS` has its own pinch
 }
 
 
-def pinch_raise_m(width_m: float, hand: str = "v2.3") -> float:
+def pinch_raise_m(width_m: float, hand: str = DEFAULT_HAND_NAME) -> float:
     """How much higher than `PINCH_Z_M` the operator pinches a cube of `width_m` on `hand` (v2.3: 0 for a wide one)."""
     return PINCHES[hand].raise_m(width_m)
 
 
-def grasp_actuation(grasp: str, width_m: float, hand: str = "v2.3") -> dict[str, float]:
+def grasp_actuation(grasp: str, width_m: float, hand: str = DEFAULT_HAND_NAME) -> dict[str, float]:
     """The initial actuation an operator forms `grasp` with, for a cube of `width_m`, on that hand."""
     if grasp != "pinch":
         return dict(GRASPS[grasp])
@@ -135,7 +135,7 @@ class CubeSceneConfig:
     sensor_noise_std: float = 0.0
     grasp: str = "palm"
     initial_actuation: dict[str, float] | None = None  # None: the grasp's own
-    hand: str = "v2.3"  # which of `hand.spec.HANDS`: its spec (unless a scene is given another) and its pinch
+    hand: str = DEFAULT_HAND_NAME  # which of `hand.spec.HANDS`: its spec (unless a scene is given another), its pinch
 
     def __post_init__(self) -> None:
         if not 0.02 <= self.cube_width_m <= 0.07:
@@ -160,7 +160,7 @@ def initial_actuation_vector(spec: HandSpec, values: dict[str, float]) -> np.nda
     return a
 
 
-def cube_start_position(width_m: float, grasp: str = "palm", hand: str = "v2.3") -> np.ndarray:
+def cube_start_position(width_m: float, grasp: str = "palm", hand: str = DEFAULT_HAND_NAME) -> np.ndarray:
     """Cube centre in the palm frame: resting on the palm, or (pinch) between thumb and fingertip pads.
 
     Its far face 1 mm short of the finger roots; a cube too wide for the gap between thumb pad

@@ -247,8 +247,10 @@ class HandSpec:
 
 STRAIN_KINDS = ("proximal", "distal", "twist", "lateral")
 
-DEFAULT_HAND = HandSpec()
-# Hand v3, proposed (docs/hand.md, "Thumb opposition"): the same hand with the thumb's rigid metacarpal 36 mm
-# long instead of 12, which opposes every fingertip and, with its own pinch (hand/scenes.py), reads cleanly
-# within a control period. A sequence chooses it with `scene.hand: v3`; the narrow pinch is not formed for it.
-HANDS: dict[str, HandSpec] = {"v2.3": DEFAULT_HAND, "v3": DEFAULT_HAND.with_thumb(metacarpal_length_m=0.036)}
+HAND_V2_3 = HandSpec()  # the thumb on a 12 mm metacarpal: the hand of sessions 10-14, and of the spin studies
+# Hand v3 (docs/hand.md, "Hand v3"): the same hand with the thumb's rigid metacarpal 36 mm long instead of 12,
+# which opposes every fingertip and, with its own pinch (hand/scenes.py), reads cleanly within a control
+# period. The default since session 15; a sequence chooses v2.3 with `scene.hand: v2.3`.
+HANDS: dict[str, HandSpec] = {"v2.3": HAND_V2_3, "v3": HAND_V2_3.with_thumb(metacarpal_length_m=0.036)}
+DEFAULT_HAND_NAME = "v3"
+DEFAULT_HAND = HANDS[DEFAULT_HAND_NAME]

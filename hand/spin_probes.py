@@ -6,7 +6,8 @@ None of these is a skill, and none meets item 5 (a); they measure why (docs/expe
 - **an ideal couple** (`ideal_couple`): a pure torque on the cube, no actuator moving;
 - **a prescribed turn** (`prescribed_turn`): the cube's yaw imposed, the contacts deciding the rest,
   with each finger's grip recorded (`hand.open_loop.grip`).
-Each is judged by the cube (`hand.open_loop.motion`).
+Each is judged by the cube (`hand.open_loop.motion`). They were measured on hand v2.3 (the default until
+session 15), and each runs that hand and its pinch (`STUDIED`) unless it is given a copy of it (`spec`).
 """
 
 from __future__ import annotations
@@ -20,7 +21,10 @@ from funnels.plant import PlantFault
 from funnels.tree.rig import turn_figures_deg
 from hand.open_loop import SWING, CubeMotion, grip, motion, ramp_to
 from hand.scenes import CUBE, PLASTIC_DENSITY_KG_M3, CubeScene, CubeSceneConfig, grasp_actuation
-from hand.spec import DEFAULT_HAND, HandSpec
+from hand.spec import HANDS, HandSpec
+
+STUDIED = "v2.3"  # the hand these studies were made on (docs/experiments.md, "Spin")
+DEFAULT_HAND = HANDS[STUDIED]
 
 # --- item 5 (a): can any couple of this hand turn the pinched cube 90° about the palm normal? ---
 
@@ -90,10 +94,10 @@ def _grasped(width_m: float, inclination_deg: float = 0.0, grasp_extra: dict[str
              cube_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0), grasp: str = "pinch",
              cube_yaw_deg: float = 0.0, spec: HandSpec = DEFAULT_HAND) -> CubeScene:
     """The grasp for this width (`hand.scenes.grasp_actuation`), with `grasp_extra` inflated as it forms."""
-    actuation = None if grasp_extra is None else {**grasp_actuation(grasp, width_m), **grasp_extra}
+    actuation = None if grasp_extra is None else {**grasp_actuation(grasp, width_m, STUDIED), **grasp_extra}
     return CubeScene(CubeSceneConfig(grasp=grasp, cube_width_m=width_m, palm_inclination_deg=inclination_deg,
                                      initial_actuation=actuation, cube_offset_m=cube_offset_m,
-                                     cube_yaw_deg=cube_yaw_deg), spec)
+                                     cube_yaw_deg=cube_yaw_deg, hand=STUDIED), spec)
 
 
 def try_couple(couple: Couple, width_m: float = 0.045, dwell_s: float = 1.0, inclination_deg: float = 0.0,
@@ -219,7 +223,8 @@ def ideal_couple(torque_nm: float, width_m: float = 0.045, spec: HandSpec = DEFA
     needs. A spin needs the cube at 90° and still there when the couple is gone. `initial_actuation`
     forms another grasp (None: the grasp's own).
     """
-    scene = CubeScene(CubeSceneConfig(grasp=grasp, cube_width_m=width_m, initial_actuation=initial_actuation), spec)
+    scene = CubeScene(CubeSceneConfig(grasp=grasp, cube_width_m=width_m, initial_actuation=initial_actuation,
+                                      hand=STUDIED), spec)
     try:
         start = scene.cube_pose()
         scene.command(scene.actuation())  # held throughout: no actuator moves
@@ -280,7 +285,7 @@ def prescribed_turn(targets_deg: tuple[float, ...] = (45.0, 90.0), width_m: floa
     `cube_offset_m` starts the cube elsewhere in it.
     """
     scene = CubeScene(CubeSceneConfig(grasp=grasp, cube_width_m=width_m, initial_actuation=initial_actuation,
-                                      cube_offset_m=cube_offset_m), spec)
+                                      cube_offset_m=cube_offset_m, hand=STUDIED), spec)
     try:
         start = scene.cube_pose()
         _, palm = scene.palm_pose_world()

@@ -22,7 +22,7 @@ from funnels.task import PlantNames, Task, fingers_of
 from funnels.tree.loader import did_you_mean
 from funnels.tree.rig import Rig
 from funnels.tree.schema import Demo, Fraction, SceneBase
-from hand.spec import DEFAULT_HAND, HANDS
+from hand.spec import DEFAULT_HAND, DEFAULT_HAND_NAME, HANDS
 
 
 def _in_one_turn(deg: float) -> float:
@@ -57,8 +57,8 @@ class CubeScene(SceneBase):
                                             "fingertips")
     initial_actuation: dict[str, Fraction] | None = Field(None, description="the inflation the grasp is formed "
                                                           "with (default: the grasp's own)")
-    hand: Literal["v2.3", "v3"] = Field("v2.3", description="the simulated hand: v2.3, or the proposed v3 (a "
-                                        "36 mm thumb metacarpal and its own pinch; docs/hand.md)")
+    hand: Literal["v2.3", "v3"] = Field(DEFAULT_HAND_NAME, description="the simulated hand: v3 (a 36 mm thumb "
+                                        "metacarpal and its own pinch), or v2.3 (12 mm; docs/hand.md)")
 
 
 class TableScene(SceneBase):

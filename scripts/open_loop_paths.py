@@ -20,10 +20,10 @@ from functools import partial
 from cases import print_rows
 
 from hand.open_loop import PASS_SWING_EASE, ROLL_ASSISTS, find_shift_path, replay_shift_and_pass
-from hand.spec import HANDS
+from hand.spec import DEFAULT_HAND_NAME, HANDS
 
 
-def path(width: float, inclination: float, ease: float | None, hand: str = "v2.3") -> dict[str, object]:
+def path(width: float, inclination: float, ease: float | None, hand: str = DEFAULT_HAND_NAME) -> dict[str, object]:
     found = find_shift_path(width, inclination, hand)
     swing, roll = found if found else (None, None)
     row: dict[str, object] = {"width_m": width, "inclination_deg": inclination, "hand": hand, "swing": swing,
@@ -43,7 +43,8 @@ def main() -> None:
     parser.add_argument("--pass-swing-ease", type=float, default=None,
                         help="the swing after the pass, as a fraction of the shift's (1: held; default: the hand's, "
                              f"{PASS_SWING_EASE} on v2.3)")
-    parser.add_argument("--hand", choices=sorted(HANDS), default="v2.3", help="the simulated hand (hand.spec.HANDS)")
+    parser.add_argument("--hand", choices=sorted(HANDS), default=DEFAULT_HAND_NAME,
+                        help="the simulated hand (hand.spec.HANDS)")
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args()
     print_rows(partial(path, inclination=args.inclination, ease=args.pass_swing_ease, hand=args.hand), args.widths,

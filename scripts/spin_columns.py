@@ -43,7 +43,7 @@ def yaw_deg(scene: CubeScene, start: Pose) -> float:
 
 def main() -> None:
     free = calibrate_hand(show_progress=False)  # the default calibration cache, as `funnels run`
-    config = CubeSceneConfig(grasp="pinch")
+    config = CubeSceneConfig(grasp="pinch", hand="v2.3")  # the spin studies' hand
     scene = CubeScene(config)
     span = nominal_ranges(scene.spec, scene.model)
     rows = [scene.sensors.index(c) for c in CHANNELS]

@@ -35,7 +35,7 @@ LET_GO = {"middle.proximal": 0.7, "middle.distal": 0.7, "ring.proximal": 0.7, "r
 def repeated_couple(torque_nm: float, times: int, let_go: dict[str, float]) -> list[tuple[str, CubeMotion]]:
     """The couple raised and lowered `times` times, then once more with `let_go` set (1 s) while it is
     on and the grasp's actuation back (1 s) before it is lowered."""
-    scene = CubeScene(CubeSceneConfig(grasp="palm", initial_actuation={**INITIAL_GRASP, **CURLED}))
+    scene = CubeScene(CubeSceneConfig(grasp="palm", initial_actuation={**INITIAL_GRASP, **CURLED}, hand="v2.3"))
     try:
         start, actuation = scene.cube_pose(), scene.actuation()
         scene.command(actuation)

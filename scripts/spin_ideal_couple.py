@@ -20,8 +20,8 @@ from dataclasses import replace
 from cases import print_cases
 
 from hand.scenes import INITIAL_GRASP
-from hand.spec import DEFAULT_HAND, HandSpec
-from hand.spin_probes import ideal_couple
+from hand.spec import HandSpec
+from hand.spin_probes import DEFAULT_HAND, ideal_couple  # DEFAULT_HAND: the studied hand, v2.3
 
 
 def variant(pad_m: float = 0.0, finger_friction: float | None = None, twist: float | None = None) -> HandSpec:

@@ -28,7 +28,7 @@ SPIN = {"thumb.scaffold.2": 0.612, "thumb.scaffold.3": 0.074, "index.proximal": 
 
 def replay(offset_m: tuple[float, float], yaw_deg: float, ramp_s: float, hold_s: float = 4.0) -> dict[str, object]:
     scene = CubeScene(CubeSceneConfig(grasp="pinch", initial_actuation=GRASP, cube_offset_m=(*offset_m, 0.0),
-                                      cube_yaw_deg=yaw_deg))
+                                      cube_yaw_deg=yaw_deg, hand="v2.3"))  # the spin studies' hand
     try:
         start, a0 = scene.cube_pose(), scene.actuation()
         a1 = a0.copy()

@@ -17,8 +17,8 @@ from __future__ import annotations
 
 from cases import print_cases
 
-from hand.spec import DEFAULT_HAND, HandSpec
-from hand.spin_probes import prescribed_turn
+from hand.spec import HandSpec
+from hand.spin_probes import DEFAULT_HAND, prescribed_turn  # DEFAULT_HAND: the studied hand, v2.3
 
 CASES: list[tuple[str, float | None, float | None, str]] = [  # (label, twist, lateral N·m/rad, grasp)
     ("the hand (twist 0.12, lateral 0.30), pinch", None, None, "pinch"),

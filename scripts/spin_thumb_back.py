@@ -30,8 +30,7 @@ from __future__ import annotations
 from cases import print_cases
 
 from hand.scenes import INITIAL_GRASP, cube_start_position
-from hand.spec import DEFAULT_HAND
-from hand.spin_probes import Couple, prescribed_turn, try_couple
+from hand.spin_probes import DEFAULT_HAND, Couple, prescribed_turn, try_couple  # the studied hand, v2.3
 
 THUMB_BACK = DEFAULT_HAND.with_thumb(back_m=0.018)  # its base at y = -30 mm instead of -12
 CUBE_Y_M = 0.014  # the 6.4 cm sweep clears the thumb's column and the finger roots

@@ -20,7 +20,9 @@ skills:
   clamp:
     # squeeze the cube between thumb and middle and ring fingers: the operator presses it into them
     type: funnel
-    demo: {push_n: 2.0, axis: y, over_s: 1.5}  # 1 N moved Δs less than the threshold on hand v2: no squeeze
+    # hand v3's pinch squeezes less than v2.3's (the thumb 0.88 N at 4.5 cm, v2.3's 1.56 N) and gives way under
+    # the 2 N push that v2.3 needed (there 1 N moved Δs less than the threshold: no squeeze); 1.5 N too
+    demo: {push_n: 1.0, axis: y, over_s: 1.5}
     target_dims: [middle.strain.proximal, middle.strain.distal, ring.strain.proximal, ring.strain.distal]
     actuators: [thumb.tip, thumb.scaffold.1]
     threshold: 0.02
@@ -42,9 +44,9 @@ skills:
     memory: memories/cube.spin.npz
   shift:
     # towards the little finger: sequences/shift.yaml's funnel with a 2 cm demonstration, so that one
-    # shift moves the cube the centimetre the task asks (hand v2.3: +12.0 mm; from 10 perturbed starts
-    # +10.7 to +13.8 mm, 9/10 with clamp and gait). With shift.yaml's 1 cm it moves 7 mm and had to run
-    # twice, and a second shift pushed the swing past 0.55, where the pinched cube snaps over (8/10).
+    # shift moves the cube the centimetre the task asks (docs/experiments.md). On hand v2.3 with shift.yaml's
+    # 1 cm it moved 7 mm and had to run twice, and a second shift pushed the swing past 0.55, where the pinched
+    # cube snaps over (8/10).
     type: funnel
     demo: {translate_m: 0.02, axis: x, over_s: 2.0}
     target_dims: [ring.strain.twist, ring.strain.proximal]
@@ -58,14 +60,14 @@ skills:
     entry: {contact: [thumb, ring]}
     memory: memories/cube.shift.npz
   gait:
-    # open loop: the palm folds a little (its bellows brings the little finger in towards the thumb, as
-    # the open-loop pass of hand/open_loop.py does), the little finger curls onto the cube, then both
-    # ring-finger compartments deflate. Without the fold a cube under 3.8 cm, pinched by the ring pad
-    # alone, tumbles as the ring lets go (3.2 cm: turned -75°, tilted 49°; docs/experiments.md).
+    # open loop: the palm folds (its bellows brings the little finger in towards the thumb), the little
+    # finger curls onto the cube, then both ring-finger compartments deflate: hand v3's open-loop pass
+    # (hand.open_loop.PASSES). Without the fold a cube under 3.8 cm, pinched by the ring pad alone, tumbles
+    # as the ring lets go (hand v2.3 at 3.2 cm: turned -75°, tilted 49°; docs/experiments.md).
     type: open_loop
     steps:
-      - {set: {palm: 0.3}, over_s: 1.0, hold_s: 0.2}
-      - {set: {little.proximal: 0.9, little.distal: 0.15}, over_s: 1.0, hold_s: 0.5}
+      - {set: {palm: 0.52}, over_s: 1.0, hold_s: 0.2}
+      - {set: {little.proximal: 0.683, little.distal: 0.054}, over_s: 1.0, hold_s: 0.5}
       - {set: {ring.proximal: 0.0, ring.distal: 0.0}, over_s: 1.0, hold_s: 0.6}
 tree:
   sequence: [clamp, spin, shift, gait]

@@ -6,6 +6,9 @@
 sequence: shift_palm
 scene:
   task: cube
+  # the palm grasp was studied on hand v2.3; on v3 the thumb lies over the cube's top face and the middle
+  # finger touches it at its root with 0.42 N, which its strains do not sense
+  hand: v2.3
   cube_width_m: 0.045
   palm_inclination_deg: 0
 control:

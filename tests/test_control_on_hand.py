@@ -183,16 +183,16 @@ def test_reconfiguration_without_spin_clamps_shifts_and_gaits_the_cube_then_does
 
 
 def test_the_sequences_gait_passes_a_narrow_cube_to_the_little_finger_without_tumbling_it(calibration_cache, tmp_path):
-    """A 3.2 cm cube, pinched by the ring pad alone, clamped with a push that pinch resists (1 N; 2 N makes
+    """A 3.2 cm cube, pinched by the ring pad alone, clamped with a push that pinch resists (0.5 N; 1 N makes
     it give way) and shifted: the gait, which folds the palm before the ring finger lets go, leaves it on
-    the little finger and the thumb, off the ring, neither turned nor tipped (with the palm flat it turned
-    -75° and tipped 49°). The shift moves it under the 1 cm the reconfiguration asks (docs/experiments.md)."""
+    the little finger and the thumb, off the ring, neither turned nor tipped (hand v2.3 with the palm flat:
+    turned -75°, tipped 49°). The shift moves it under the 1 cm the reconfiguration asks (docs/experiments.md)."""
     from funnels.tree.rig import build_rig
 
     memories = [f"skills.{n}.memory={tmp_path}/{n}.npz" for n in ("clamp", "spin", "shift")]
     sequence = load_sequence(ROOT / "sequences" / "cube_reconfiguration.yaml",
                              [*memories, "tree={sequence: [clamp, shift, gait]}", "scene.cube_width_m=0.032",
-                              "skills.clamp.demo={push_n: 1.0, axis: y, over_s: 1.5}"])
+                              "skills.clamp.demo={push_n: 0.5, axis: y, over_s: 1.5}"])
     rig = build_rig(sequence, 0, calibration_cache, show_progress=False)
     try:
         report = run_sequence(sequence, RunOptions(cache_dir=calibration_cache, frozen=True, echo=lambda line: None),
@@ -201,7 +201,8 @@ def test_the_sequences_gait_passes_a_narrow_cube_to_the_little_finger_without_tu
         gait = report["skills"][2]
         touching = set(rig.true_contacts())
         assert {"little", "thumb"} <= touching and "ring" not in touching, touching
-        assert abs(gait["object_delta"]["yaw_deg"]) < 10 and gait["object_delta"]["tilt_deg"] < 5, gait["object_delta"]
+        # not tumbled: hand v3 leaves it tilted 5.2° (v2.3: under 5°; with the palm flat, 49°)
+        assert abs(gait["object_delta"]["yaw_deg"]) < 10 and gait["object_delta"]["tilt_deg"] < 10, gait["object_delta"]
     finally:
         rig.close()
 
@@ -233,7 +234,7 @@ def test_demonstrated_shift_in_the_palm_grasp(free):
 
 
 def test_a_push_the_narrow_pinch_gives_way_to_fails_the_run_naming_the_field_to_change(calibration_cache, tmp_path):
-    """The clamp's 2 N push slips a 3.2 cm cube past the ring pad: exit 1 at once, and the reason names
+    """The clamp's 1 N push slips a 3.2 cm cube past the ring pad: exit 1 at once, and the reason names
     skills.clamp.demo.push_n, not the cube's distance after the force had pushed it out of the world."""
     from funnels.cli import main
 

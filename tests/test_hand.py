@@ -163,22 +163,23 @@ def test_the_clamp_holds_the_papers_widths_at_four_inclinations_for_ten_seconds(
 
 def test_demonstrated_rotation_twists_the_pinching_fingers_and_translation_strains_the_ring():
     """A rotation about the palm normal drags the pads sideways: the twist of a pinching finger shows it
-    (with the pads stuck, μ 3.6, mostly the middle finger's: −0.46 of its span for 20°, the ring's −0.07)."""
+    (with the pads stuck, μ 3.6; hand v3: 0.065 of a twist's span for 20°; v2.3, which pinched the cube
+    lower: the middle finger's −0.46, the ring's −0.07)."""
     ranges = nominal_ranges(DEFAULT_HAND, HandSimulation().model)
     twists = [DEFAULT_HAND.sensors.index(f"{finger}.strain.twist") for finger in ("middle", "ring")]
     scene = CubeScene(CubeSceneConfig(grasp="pinch"))  # the grasp the sequences use
     before = scene.read()
     after = demonstrate(scene, CUBE, Demonstration(rotate_deg=20.0, axis="z"))[-1]
-    assert np.max(np.abs(after[twists] - before[twists]) / ranges[twists]) > 0.1
+    assert np.max(np.abs(after[twists] - before[twists]) / ranges[twists]) > 0.04
     scene.close()
     scene = CubeScene(CubeSceneConfig(grasp="pinch"))
     before = scene.read()
     after = demonstrate(scene, CUBE, Demonstration(translate_m=0.01, axis="x"))[-1]
     ring = [i for i, n in enumerate(DEFAULT_HAND.sensors) if n.startswith("ring.strain.")]
     assert np.max(np.abs(after[ring] - before[ring]) / ranges[ring]) > 0.03
-    # it really moved, and stays moved once let go: 3.9 mm of the 10 (the stuck pads spring back with
-    # the rest; at μ 1.0 more than 4 mm stayed)
-    assert scene.cube_pose().position_m[0] - scene.start_pose.position_m[0] > 0.003
+    # it really moved, and some of it stays once let go: the stuck pads spring it back with the rest (hand v3:
+    # 0.9 mm of the 10 stay; v2.3, pinching it lower: 3.9 mm, and at μ 1.0 more than 4 mm)
+    assert scene.cube_pose().position_m[0] - scene.start_pose.position_m[0] > 0.0005
     scene.close()
 
 
@@ -216,22 +217,23 @@ def test_demonstrated_push_deforms_the_hand_and_the_grasp_survives_it():
 
 
 def test_a_push_the_grasp_gives_way_to_stops_with_a_fault_that_says_so():
-    """A 3.2 cm cube held by the ring pad alone slips past the pad's edge under the clamp's 2 N push: the
-    operator's finger follows it no further than PUSH_TRAVEL_M, instead of pushing it out of the world."""
+    """A 3.2 cm cube held by the ring pad alone slips past the pad's edge under a 1 N push (hand v3; v2.3's
+    narrow pinch resisted 1 N and gave way to 2 N): the operator's finger follows it no further than
+    PUSH_TRAVEL_M, instead of pushing it out of the world."""
     from hand.demonstrator import PUSH_TRAVEL_M
 
     scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=0.032))
     start = scene.cube_pose().position_m
     try:
-        with pytest.raises(PlantFault, match=r"gave way under the operator's push of 2 N along y.*push_n"):
-            demonstrate(scene, CUBE, Demonstration(push_n=2.0, axis="y", over_s=1.5))
+        with pytest.raises(PlantFault, match=r"gave way under the operator's push of 1 N along y.*push_n"):
+            demonstrate(scene, CUBE, Demonstration(push_n=1.0, axis="y", over_s=1.5))
         moved = scene.cube_pose().position_m - start
         assert PUSH_TRAVEL_M < moved[1] < 3 * PUSH_TRAVEL_M, moved
     finally:
         scene.close()
-    scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=0.032))  # the same grasp resists 1 N
+    scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=0.032))  # the same grasp resists 0.5 N
     try:
-        demonstrate(scene, CUBE, Demonstration(push_n=1.0, axis="y", over_s=1.5))
+        demonstrate(scene, CUBE, Demonstration(push_n=0.5, axis="y", over_s=1.5))
         assert {"thumb", "ring"} <= set(scene.contacts(CUBE))
     finally:
         scene.close()
@@ -332,14 +334,15 @@ def test_free_motion_lanes_follow_the_kinematic_tree_and_sampling_them_at_once_i
 
 
 def test_where_the_swing_alone_tips_the_cube_over_a_little_roll_first_shifts_it():
-    """A 2.8 cm cube at 270°: no swing alone shifts it 1 cm under 15° of tilt; rolled 0.05 first, one does,
-    and the pass then puts it on the little finger. Judged by the cube, as item 5 asks."""
+    """Hand v2.3, a 2.8 cm cube at 270°: no swing alone shifts it 1 cm under 15° of tilt; rolled 0.05 first,
+    one does, and the pass then puts it on the little finger. Judged by the cube, as item 5 asks. (Hand v3's
+    narrow pinch needs no roll there: the swing alone shifts it, and `find_shift_path` keeps that path.)"""
     from hand.open_loop import find_shift, find_shift_path, replay_shift_and_pass
 
-    assert find_shift(0.028, 270.0) is None
-    found = find_shift_path(0.028, 270.0)
+    assert find_shift(0.028, 270.0, hand="v2.3") is None
+    found = find_shift_path(0.028, 270.0, hand="v2.3")
     assert found is not None and found[1] > 0.0, found
-    result = replay_shift_and_pass(0.028, found[0], 270.0, roll=found[1])
+    result = replay_shift_and_pass(0.028, found[0], 270.0, roll=found[1], hand="v2.3")
     shift, passed = result["shift"], result["pass"]
     assert shift["succeeded"] and shift["dx_mm"] >= 10.0 and shift["tilt_deg"] < 15.0, shift
     assert passed["succeeded"] and "little" in passed["contacts_n"] and "ring" not in passed["contacts_n"], passed
@@ -420,19 +423,22 @@ def test_a_turn_imposed_on_the_pinched_cube_tips_it_through_the_twist_knots_and_
     assert prescribed_turn((45.0,), spec=stiff).at[45.0].tilt_deg < turn.at[45.0].tilt_deg - 5.0
 
 
-def test_the_thumb_tip_pad_meets_the_little_fingers_pad_face_to_face_in_free_motion():
-    """Issue 14's Kapandji test, for the finger this model passes it with (docs/hand.md: not the others)."""
+@pytest.mark.parametrize("finger", ["index", "middle", "ring", "little"])
+def test_the_thumb_tip_pad_meets_every_fingertip_pad_face_to_face_in_free_motion(finger):
+    """Issue 14's Kapandji test (item 3), on the hand (v3; v2.3's 12 mm metacarpal meets the little finger only,
+    `test_a_longer_metacarpal_...`): within 2 mm, the pads at least 120° apart, inside the actuators' range."""
     from hand.reach import OPPOSED, thumb_reach
 
     sim = HandSimulation(gravity=False)
     try:
-        reach = thumb_reach(sim, "little")
+        reach = thumb_reach(sim, finger)
     finally:
         sim.close()
     assert reach.distance_m < 0.002 and reach.facing < OPPOSED, reach
+    assert all(0.0 <= v <= 1.0 for v in reach.actuation.values()), reach
 
 
-@pytest.mark.parametrize("width_m, middle", [(0.029, 0.5), (0.035, 0.5), (0.045, 0.9)])
+@pytest.mark.parametrize("width_m, middle", [(0.029, 0.51), (0.035, 0.51), (0.045, 0.813)])  # hand v3's pinches
 def test_funnels_scene_hold_prints_the_grasp_it_formed_and_whether_it_held(width_m, middle, calibration_cache, capsys):
     """Issue 14, item 4: `funnels scene FILE --hold-s S` ends with one JSON line (held, drift_m, contacts_n);
     it names the actuation the grasp was formed with, which for a cube under 3.8 cm is the narrow pinch."""
@@ -464,15 +470,18 @@ def test_another_thumb_is_a_copy_with_that_many_tip_joints_its_base_nearer_the_w
 
 def test_a_longer_metacarpal_carries_the_same_tip_further_out_and_opposes_the_index_finger():
     """`with_thumb(metacarpal_length_m=)` (`python -m hand.reach --metacarpal-mm`, docs/hand.md "Thumb
-    opposition"): the tip is the hand's own, 24 mm further along the thumb's axis; with it the thumb-tip pad
-    meets the index pad face to face, which the hand's 12 mm metacarpal does not (14 mm short)."""
+    opposition"): the tip is v2.3's own, 24 mm further along the thumb's axis (that is hand v3); with it the
+    thumb-tip pad meets the index pad face to face, which v2.3's 12 mm metacarpal does not (14 mm short)."""
     from hand.reach import OPPOSED, thumb_reach
+    from hand.spec import HANDS
 
-    longer = DEFAULT_HAND.with_thumb(metacarpal_length_m=0.036)
-    assert longer.thumb.tip.compartments == DEFAULT_HAND.thumb.tip.compartments
-    assert DEFAULT_HAND.with_thumb().fingerprint() == DEFAULT_HAND.fingerprint()  # no change, no other hand
+    short = HANDS["v2.3"]
+    longer = short.with_thumb(metacarpal_length_m=0.036)
+    assert longer.fingerprint() == HANDS["v3"].fingerprint() == DEFAULT_HAND.fingerprint()
+    assert longer.thumb.tip.compartments == short.thumb.tip.compartments
+    assert short.with_thumb().fingerprint() == short.fingerprint()  # no change, no other hand
     reaches, bases = {}, {}
-    for name, spec in (("hand", DEFAULT_HAND), ("longer", longer)):
+    for name, spec in (("hand", short), ("longer", longer)):
         sim = HandSimulation(spec, gravity=False)
         try:
             c, links = sim.client, range(sim.client.getNumJoints(sim.hand))
@@ -486,26 +495,30 @@ def test_a_longer_metacarpal_carries_the_same_tip_further_out_and_opposes_the_in
     assert reaches["hand"].distance_m > 0.01, reaches["hand"]
 
 
-def test_scene_hand_v3_runs_the_longer_thumb_in_its_own_pinch_and_holds(calibration_cache, capsys):
-    """`scene.hand: v3` (the proposal in docs/hand.md): the rig is built on hand v3's spec, whose free model is
-    its own, and the pinch is formed with v3's thumb and ring settings; it holds the 4.5 cm cube."""
+def test_the_hand_is_v3_and_scene_hand_runs_v2_3_in_its_own_pinch(calibration_cache, capsys):
+    """Hand v3 (docs/hand.md) is the default: the 36 mm metacarpal and v3's pinch. `scene.hand: v2.3` builds the
+    rig on v2.3's spec, whose free model is its own, and forms v2.3's pinch; both hold the 4.5 cm cube between
+    the thumb and the middle and ring pads, and on both the swing shifts it and the hand's pass passes it."""
     from funnels.cli import main
     from hand.open_loop import find_shift, replay_shift_and_pass
-    from hand.scenes import V3_PINCH_GRASP
-    from hand.spec import HANDS
+    from hand.scenes import PINCH_GRASP, V3_PINCH_GRASP
+    from hand.spec import DEFAULT_HAND_NAME, HANDS
 
-    assert HANDS["v3"].thumb.metacarpal_length_m == pytest.approx(0.036)
-    assert HANDS["v3"].fingerprint() != DEFAULT_HAND.fingerprint() and HANDS["v2.3"] is DEFAULT_HAND
+    assert DEFAULT_HAND_NAME == "v3" and HANDS["v3"] is DEFAULT_HAND
+    assert DEFAULT_HAND.thumb.metacarpal_length_m == pytest.approx(0.036)
+    assert HANDS["v2.3"].fingerprint() != DEFAULT_HAND.fingerprint()
+    assert HANDS["v2.3"].thumb.metacarpal_length_m == pytest.approx(0.012)
     shift = str(Path(__file__).parents[1] / "sequences" / "shift.yaml")
-    assert main(["scene", shift, "--hold-s", "2", "--cache", str(calibration_cache),
-                 "--set", "scene.hand=v3"]) == 0
-    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert summary["held"] and summary["actuation"] == V3_PINCH_GRASP, summary
-    assert {"thumb", "ring", "middle"} <= set(summary["contacts_n"]), summary
-    swing = find_shift(0.045, hand="v3")  # item 5 (b) and (c) on v3, by the cube
-    assert swing is not None
-    result = replay_shift_and_pass(0.045, swing, hand="v3")
-    assert result["shift"]["dx_mm"] >= 10.0 and result["pass"]["succeeded"], result
+    for hand, pinch in (("v3", V3_PINCH_GRASP), ("v2.3", PINCH_GRASP)):
+        assert main(["scene", shift, "--hold-s", "2", "--cache", str(calibration_cache),
+                     "--set", f"scene.hand={hand}"]) == 0
+        summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+        assert summary["held"] and summary["actuation"] == pinch, summary
+        assert {"thumb", "ring", "middle"} <= set(summary["contacts_n"]), summary
+        swing = find_shift(0.045, hand=hand)  # item 5 (b) and (c) on each, by the cube
+        assert swing is not None
+        result = replay_shift_and_pass(0.045, swing, hand=hand)
+        assert result["shift"]["dx_mm"] >= 10.0 and result["pass"]["succeeded"], (hand, result)
 
 
 @pytest.mark.parametrize(("width_m", "inclination"), [(0.028, 270.0), (0.036, 90.0)])
@@ -533,15 +546,19 @@ def test_hand_v3s_narrow_pinch_holds_a_narrow_cube_and_the_swing_and_its_pass_mo
 def test_a_world_twenty_times_larger_holds_the_same_hand_in_the_same_poses():
     """`world_scale` (SoMo's way, issue 14 item 1): lengths ×20 in PyBullet, forces ×20, torques and inertias
     ×400. Free motion is then the same to rounding, and the pinch forms where it does at 1, with the same
-    forces, read back in the hand's units."""
+    forces, read back in the hand's units. Measured on hand v2.3, whose pinch presses every pad with 0.4 N or
+    more; in v3's the middle pad's 0.45 N at 1 is 0.52 N at 20 and the ring's 0.44 N is 0.37 N (16 and 15 % apart; the
+    thumb's the same)."""
+    from hand.spec import HANDS
+
     readings, held = {}, {}
     for scale in (1.0, 20.0):
-        sim = HandSimulation(world_scale=scale)
+        sim = HandSimulation(HANDS["v2.3"], world_scale=scale)
         sim.command(np.full(len(sim.actuators), 0.3))
         sim.advance(1.0)
         readings[scale] = sim.read()
         sim.close()
-        scene = CubeScene(CubeSceneConfig(grasp="pinch"), world_scale=scale)
+        scene = CubeScene(CubeSceneConfig(grasp="pinch", hand="v2.3"), world_scale=scale)
         start = scene.cube_pose().position_m
         scene.advance(1.0)
         held[scale] = (start, scene.cube_pose().position_m, scene.contacts(CUBE), scene.wrist_wrench())
