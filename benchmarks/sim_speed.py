@@ -1,7 +1,7 @@
 """Real-time factor of the cube scene: the cube held, all 16 actuators active and moving.
 
 Prints one JSON line. Options override the spec's integration settings, to compare them:
-    python benchmarks/sim_speed.py [--hz 240] [--iterations 20] [--seconds 10] [--world-scale 20]
+    python benchmarks/sim_speed.py [--hz 240] [--iterations 20] [--seconds 10] [--world-scale 20] [--hand v2.3]
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from dataclasses import replace
 import numpy as np
 
 from hand.scenes import CUBE, CubeScene, CubeSceneConfig, initial_actuation_vector
-from hand.spec import DEFAULT_HAND
+from hand.spec import DEFAULT_HAND, DEFAULT_HAND_NAME, HANDS
 
 
 def main() -> None:
@@ -23,14 +23,16 @@ def main() -> None:
     parser.add_argument("--iterations", type=int, default=DEFAULT_HAND.integration.solver_iterations)
     parser.add_argument("--seconds", type=float, default=10.0)
     parser.add_argument("--world-scale", type=float, default=1.0, help="PyBullet's lengths this many times the hand's")
+    parser.add_argument("--hand", choices=sorted(HANDS), default=DEFAULT_HAND_NAME, help="which of hand.spec.HANDS")
     args = parser.parse_args()
-    integration = DEFAULT_HAND.integration
+    hand = HANDS[args.hand]
+    integration = hand.integration
     scale = (integration.physics_hz / args.hz) ** 2  # keep h·ω_max constant
-    spec = replace(DEFAULT_HAND, integration=replace(
+    spec = replace(hand, integration=replace(
         integration, physics_hz=args.hz, solver_iterations=args.iterations,
         inertia_floor_kgm2=integration.inertia_floor_kgm2 * scale,
         joint_damping_nms_per_rad=integration.joint_damping_nms_per_rad * scale))
-    sim = CubeScene(CubeSceneConfig(), spec, world_scale=args.world_scale)
+    sim = CubeScene(CubeSceneConfig(hand=args.hand), spec, world_scale=args.world_scale)
     base = initial_actuation_vector(spec, sim.config.actuation)
     rng = np.random.default_rng(0)
     start = sim.cube_pose().position_m
@@ -46,6 +48,7 @@ def main() -> None:
     moved = float(np.linalg.norm(sim.cube_pose().position_m - start))
     print(json.dumps({
         "real_time_factor": round(n_periods * period / wall, 2),
+        "hand": args.hand,
         "physics_hz": args.hz,
         "solver_iterations": args.iterations,
         "world_scale": args.world_scale,

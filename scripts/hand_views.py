@@ -100,7 +100,8 @@ def main() -> None:
     try:
         for view in VIEWS:
             image, pixels = render(scene, view)
-            png = labelled_png(image, pixels, f"hand v2, {view} view: the 4.5 cm cube in the pinch grasp")
+            title = f"hand {scene.config.hand}, {view} view: the 4.5 cm cube in the pinch grasp"
+            png = labelled_png(image, pixels, title)
             atomic_write(args.out / f"hand_{view}.png", lambda f, png=png: f.write(png))
             print(args.out / f"hand_{view}.png")
     finally:

@@ -1,4 +1,4 @@
-"""Does the narrow pinch hold, raised? 10 s holds of narrow cubes at every 15° of inclination.
+"""Does the narrow pinch hold, raised? 10 s holds of narrow cubes at every 15° of inclination (hand v2.3's).
 
 `hand.scenes` pinches a cube under 3.8 cm between the thumb and the ring pad alone, higher than a wide
 one (12 mm under 3.1 cm, 9 mm above: `pinch_raise_m`), so that the swing can shift it
@@ -28,6 +28,7 @@ import numpy as np
 from funnels.plant import PlantFault
 from hand.scenes import CUBE, NARROW_PINCH_M, CubeScene, CubeSceneConfig, pinch_raise_m
 
+HAND = "v2.3"  # the hand whose narrow pinch this study chose (hand v3's: hand/scenes.py, tests/test_hand.py)
 WIDTHS_M = tuple(round(0.028 + 0.0005 * k, 4) for k in range(round((NARROW_PINCH_M - 0.028) / 0.0005)))
 HELD_OUT = [(0.0295, 333.0), (0.029, 250.0), (0.028, 301.0), (0.0285, 160.0)]
 LOST = float("inf")
@@ -38,9 +39,9 @@ def hold(case: tuple[float | None, float, float]) -> tuple[float, bool]:
 
     `raise_m` None: where the operator pinches it."""
     raise_m, width, inclination = case
-    offset = (0.0, 0.0, 0.0 if raise_m is None else raise_m - pinch_raise_m(width))
+    offset = (0.0, 0.0, 0.0 if raise_m is None else raise_m - pinch_raise_m(width, HAND))
     scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width, palm_inclination_deg=inclination,
-                                      cube_offset_m=offset))
+                                      cube_offset_m=offset, hand=HAND))
     try:
         start = scene.cube_pose().position_m.copy()
         scene.advance(10.0)

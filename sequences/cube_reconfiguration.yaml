@@ -43,12 +43,13 @@ skills:
     entry: {contact: [thumb, middle]}
     memory: memories/cube.spin.npz
   shift:
-    # towards the little finger: sequences/shift.yaml's funnel with a 2 cm demonstration, so that one
-    # shift moves the cube the centimetre the task asks (docs/experiments.md). On hand v2.3 with shift.yaml's
-    # 1 cm it moved 7 mm and had to run twice, and a second shift pushed the swing past 0.55, where the pinched
-    # cube snaps over (8/10).
+    # towards the little finger: sequences/shift.yaml's funnel with a longer demonstration, so that one shift
+    # moves the cube the centimetre the task asks. Hand v3, 10 perturbed starts (`funnels experiment robustness`,
+    # docs/experiments.md): with 1.5 cm the cube moves +9.6 to +12.5 mm, 9 of 10 by 1 cm or more; with 2 cm
+    # (hand v2.3's), +15 mm, but 4 of 10 tumble over (turned about 100°); with 1.75 cm, 2 of 10; with 1.2 cm,
+    # +8.5 to +10.5 mm. (On v2.3 shift.yaml's 1 cm moved it 7 mm, and a second shift snapped it over.)
     type: funnel
-    demo: {translate_m: 0.02, axis: x, over_s: 2.0}
+    demo: {translate_m: 0.015, axis: x, over_s: 2.0}
     target_dims: [ring.strain.twist, ring.strain.proximal]
     actuators: [thumb.scaffold.2, thumb.scaffold.3, little.proximal, little.distal]
     threshold: 0.018  # as sequences/shift.yaml
