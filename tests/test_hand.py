@@ -19,7 +19,7 @@ from hand.scenes import (
 )
 from hand.sensors import nominal_ranges
 from hand.simulation import HandSimulation
-from hand.spec import DEFAULT_HAND
+from hand.spec import DEFAULT_HAND, DEFAULT_HAND_NAME
 
 FINGERS = ("index", "middle", "ring", "little", "thumb")
 
@@ -135,7 +135,7 @@ def test_cube_deforms_the_fingers_it_touches_and_no_others():
     free.close()
 
 
-def _holds(width_m: float, inclination: float, drift_m: float, hand: str = "v2.3") -> None:
+def _holds(width_m: float, inclination: float, drift_m: float, hand: str = DEFAULT_HAND_NAME) -> None:
     scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, palm_inclination_deg=inclination, hand=hand))
     start = scene.cube_pose().position_m
     scene.advance(10.0)
