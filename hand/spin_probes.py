@@ -92,20 +92,24 @@ def spun(m: CubeMotion) -> bool:
 
 def _grasped(width_m: float, inclination_deg: float = 0.0, grasp_extra: dict[str, float] | None = None,
              cube_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0), grasp: str = "pinch",
-             cube_yaw_deg: float = 0.0, spec: HandSpec = DEFAULT_HAND) -> CubeScene:
-    """The grasp for this width (`hand.scenes.grasp_actuation`), with `grasp_extra` inflated as it forms."""
-    actuation = None if grasp_extra is None else {**grasp_actuation(grasp, width_m, STUDIED), **grasp_extra}
+             cube_yaw_deg: float = 0.0, spec: HandSpec | None = None, hand: str = STUDIED) -> CubeScene:
+    """The grasp for this width on `hand` (`hand.scenes.grasp_actuation`), with `grasp_extra` inflated as it forms.
+
+    `spec` None: that hand's own; given, a copy of it (to measure a change)."""
+    actuation = None if grasp_extra is None else {**grasp_actuation(grasp, width_m, hand), **grasp_extra}
     return CubeScene(CubeSceneConfig(grasp=grasp, cube_width_m=width_m, palm_inclination_deg=inclination_deg,
                                      initial_actuation=actuation, cube_offset_m=cube_offset_m,
-                                     cube_yaw_deg=cube_yaw_deg, hand=STUDIED), spec)
+                                     cube_yaw_deg=cube_yaw_deg, hand=hand), spec)
 
 
 def try_couple(couple: Couple, width_m: float = 0.045, dwell_s: float = 1.0, inclination_deg: float = 0.0,
-               spec: HandSpec = DEFAULT_HAND) -> list[tuple[dict[str, float], CubeMotion]]:
+               spec: HandSpec | None = None, hand: str = STUDIED) -> list[tuple[dict[str, float], CubeMotion]]:
     """Apply each setting in turn from the couple's grasp (quasi-statically: settled `dwell_s`); the cube after each.
 
-    `spec` is the hand (a copy, to measure a hand change before it is made)."""
-    scene = _grasped(width_m, inclination_deg, couple.grasp_extra, couple.cube_offset_m, couple.grasp, spec=spec)
+    `hand` is one of `hand.spec.HANDS`, in its own pinch; `spec` a copy of it, to measure a change before it is
+    made (None: the hand itself)."""
+    scene = _grasped(width_m, inclination_deg, couple.grasp_extra, couple.cube_offset_m, couple.grasp, spec=spec,
+                     hand=hand)
     try:
         start, actuation = scene.cube_pose(), scene.actuation()
         path = []

@@ -12,7 +12,7 @@ from the 10 starts `funnels experiment robustness --seeds 10` perturbs (±3 mm, 
 and at 4.0 and 5.5 cm, judged as issue 15 judges a spin (90° ± 15°, tilt under 15°, held).
 Deterministic.
 
-    python scripts/spin_couples.py [--width 0.045] [--dwell 1.0]
+    python scripts/spin_couples.py [--width 0.045] [--dwell 1.0] [--hand v3]   (v2.3 by default: the studied hand)
 """
 
 from __future__ import annotations
@@ -21,17 +21,29 @@ import argparse
 import json
 
 from funnels.experiments import start_perturbation
-from hand.spin_probes import COUPLES, SNAP_GRASP_EXTRA, ramped_turn, snap_turn, spun, try_couple, turned_and_kept
+from hand.spec import HANDS
+from hand.spin_probes import (
+    COUPLES,
+    SNAP_GRASP_EXTRA,
+    STUDIED,
+    ramped_turn,
+    snap_turn,
+    spun,
+    try_couple,
+    turned_and_kept,
+)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--width", type=float, default=0.045, help="cube width, m")
     parser.add_argument("--dwell", type=float, default=1.0, help="settling after each setting, s")
+    parser.add_argument("--hand", choices=sorted(HANDS), default=STUDIED,
+                        help="the couples on this hand, in its own pinch (the rate test and the snap stay v2.3's)")
     args = parser.parse_args()
     summary = []
     for plan, couple in COUPLES.items():
-        path = try_couple(couple, args.width, args.dwell)
+        path = try_couple(couple, args.width, args.dwell, hand=args.hand)
         print(f"\n{plan}")
         print(f"  {'setting':44s} {'turn°':>6s} {'tilt°':>6s} {'dx mm':>6s} {'dy mm':>6s} {'dz mm':>6s}  contacts N")
         for setting, m in path:

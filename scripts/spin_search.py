@@ -6,7 +6,7 @@ chambers, abduction 2 and the index finger, then, 60 % of the time, the swing pa
 tip changed, and a reseat. It then runs clamp → spin → shift → shift → gait with fresh memories.
 One JSON line per candidate gives the run's status and, per skill, the status, the cube's yaw and
 tilt (degrees), and its x translation and height change (mm). docs/experiments.md (Spin) reports
-900 of them, from `--seed 1` and `--seed 2`.
+900 of them on hand v2.3, from `--seed 1` and `--seed 2`, and 100 on hand v3 (`--seed 1`; the sequence's hand).
 
     python scripts/spin_search.py --seed 2 --candidates 500 --workers 2 > spins.jsonl
 """
