@@ -129,7 +129,8 @@ def main() -> None:
     parser.add_argument("--hand", choices=sorted(HANDS), default=DEFAULT_HAND_NAME,
                         help="the simulated hand (hand.spec.HANDS), in its own pinch")
     parser.add_argument("--metacarpal-mm", type=float, default=None,
-                        help="a copy of the hand with this rigid link between the thumb's scaffold and tip (12)")
+                        help="a copy of the hand with this rigid link between the thumb's scaffold and tip "
+                             "(v3: 36, v2.3: 12)")
     parser.add_argument("--pinch", nargs="+", metavar="ACTUATOR=VALUE", default=[],
                         help="the clamp formed with these actuations instead of the pinch's own")
     parser.add_argument("--trace", nargs=2, action="append", metavar=("ACTUATOR", "SENSOR"),

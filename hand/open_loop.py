@@ -62,11 +62,12 @@ class Pass:
     swing_ease: float = PASS_SWING_EASE
 
 
-# Hand v3 (session 15): its pinch holds the cube higher and its thumb pushes less (0.6-0.7 N at 2.8 cm), so
-# with v2.3's pass the little finger meets a narrow cube below its centre and tips it over as the ring lets
-# go (2.8 cm: tilted 21-99° in 48 settings of the fold, the little finger's curl, the ring's deflation rate
-# and the ease). Found with its narrow pinch (`hand.scenes.V3_NARROW_PINCH_GRASP`): the palm folded further,
-# the little finger curled less, the swing eased less; it passes every width from 2.8 to 6.0 cm tried.
+# Hand v3 (session 15): in session 14's v3 pinch the thumb pushed 0.6-0.7 N on a 2.8 cm cube, and as the palm
+# folded for v2.3's pass it came onto the cube's top face (21.5 mm above its centre, `grip`); none of 48 passes
+# (the fold, the little finger's curl, the ring's deflation rate and the ease; probes, not kept) left the cube
+# on the little finger: 45 tipped it 41-125°, 3 let it fall onto the palm. v3's pass was found with its narrow
+# pinch (`hand.scenes.V3_NARROW_PINCH_GRASP`): the palm folded further, the little finger curled less, the swing
+# eased less; it passes every width from 2.8 to 6.0 cm tried.
 PASSES = {"v2.3": Pass(), "v3": Pass(palm=0.52, little=(0.683, 0.054), swing_ease=0.78)}
 
 

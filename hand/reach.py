@@ -93,20 +93,22 @@ def thumb_reach(sim: HandSimulation, finger: str, generations: int = 40, seed: i
 
 
 def main() -> None:
-    """python -m hand.reach [--opposed C] [--thumb-links N] [--thumb-link-mm L] [--thumb-stiffness K]
+    """python -m hand.reach [--hand H] [--opposed C] [--thumb-links N] [--thumb-link-mm L] [--thumb-stiffness K]
     [--thumb-back-mm B] [--metacarpal-mm M]: the closest thumb-to-fingertip pad opposition for every finger, as JSON.
 
     `--opposed 1` drops the facing condition (where the pad centres can meet at all, however the pads face).
-    `--thumb-links`, `--thumb-link-mm` and `--thumb-stiffness` measure a copy of the hand with another thumb tip
-    (hand v2.3: 6 joints of 11 mm, 0.30 N·m/rad each), `--thumb-back-mm` with the thumb's base that much nearer
-    the wrist, `--metacarpal-mm` with a longer or shorter rigid link between the scaffold and the tip (12 mm).
+    `--hand` is one of `hand.spec.HANDS` (the default hand unless given). `--thumb-links`, `--thumb-link-mm` and
+    `--thumb-stiffness` measure a copy of it with another thumb tip (both hands: 6 joints of 11 mm, 0.30 N·m/rad
+    each), `--thumb-back-mm` with the thumb's base that much nearer the wrist, `--metacarpal-mm` with a longer or
+    shorter rigid link between the scaffold and the tip (v3: 36 mm, v2.3: 12 mm).
     """
     import argparse
     import json
 
-    from hand.spec import DEFAULT_HAND
+    from hand.spec import DEFAULT_HAND_NAME, HANDS
 
     parser = argparse.ArgumentParser(description=main.__doc__.splitlines()[0])
+    parser.add_argument("--hand", choices=sorted(HANDS), default=DEFAULT_HAND_NAME, help="the hand to copy")
     parser.add_argument("--opposed", type=float, default=OPPOSED,
                         help="largest cosine between the pad normals (-0.5: at least 120° apart; 1: any)")
     parser.add_argument("--thumb-links", type=int, default=None, help="bend joints of the thumb tip (6)")
@@ -114,11 +116,11 @@ def main() -> None:
     parser.add_argument("--thumb-stiffness", type=float, default=None, help="each tip joint's, N·m/rad (0.30)")
     parser.add_argument("--thumb-back-mm", type=float, default=0.0, help="the thumb's base nearer the wrist, mm")
     parser.add_argument("--metacarpal-mm", type=float, default=None,
-                        help="the rigid link between the scaffold and the tip, mm (12)")
+                        help="the rigid link between the scaffold and the tip, mm (v3: 36, v2.3: 12)")
     args = parser.parse_args()
-    spec = DEFAULT_HAND.with_thumb(args.thumb_links, args.thumb_link_mm / 1000 if args.thumb_link_mm else None,
-                                   args.thumb_back_mm / 1000, args.thumb_stiffness,
-                                   args.metacarpal_mm / 1000 if args.metacarpal_mm else None)
+    spec = HANDS[args.hand].with_thumb(args.thumb_links, args.thumb_link_mm / 1000 if args.thumb_link_mm else None,
+                                        args.thumb_back_mm / 1000, args.thumb_stiffness,
+                                        args.metacarpal_mm / 1000 if args.metacarpal_mm else None)
     sim = HandSimulation(spec, gravity=False)
     try:
         for finger in (f.name for f in sim.spec.fingers):

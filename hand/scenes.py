@@ -87,14 +87,14 @@ class Pinch:
         return 0.0
 
 
-# Hand v3 (`hand.spec.HANDS`, session 15). Its longer thumb comes over the cube from above: at v2.3's height and
-# with session 14's settings (flex 0.357, tip 0.214, ring 0.877 / 0.111) the tip hooks the cube's top edge (it
-# pushes 21.3 mm above the centre of a 4.5 cm cube, 12.4 mm above a 2.8 cm one's), at 5.1-5.7 cm with 3-43 N,
-# and 5 of 60 random holds at 5.4-5.7 cm drifted 6.5-20 mm (`funnels scene ... --hold-s 10`). Held higher,
-# with the thumb flexed more and its tip curled less, the thumb still pushes high on the cube but the pads
-# opposite push as far below its centre (2.8 cm: the thumb 12.1 mm above it, the ring pad 11.9 mm below; 4.5 cm:
-# 20.2 mm above, the ring and middle pads 9.6 and 6.8 mm below), and no hold drifts. Both pinches were found by
-# random searches (`scripts/pinch_search.py`; docs/hand.md, "Hand v3"):
+# Hand v3 (`hand.spec.HANDS`, session 15). Its longer thumb comes over the cube from above: at v2.3's height and with
+# session 14's settings (flex 0.357, tip 0.214, ring 0.877 / 0.111) the tip hooks the cube's top edge (it pushes 21.3 mm
+# above the centre of a 4.5 cm cube, 12.4 mm above a 2.8 cm one's), at 5.1-5.7 cm with up to 43 N (1.5 N at 5.0 cm), and
+# 5 of 69 holds, all at 5.4-5.7 cm, drifted 6.5-20 mm (`funnels scene ... --hold-s 10`). Held higher, with the thumb
+# flexed more and its tip curled less, the thumb still pushes high on the cube but the pads opposite push as far below
+# its centre (2.8 cm: the thumb 12.1 mm above it, the ring pad 11.9 mm below; 4.5 cm: 20.2 mm above, the ring and middle
+# pads 9.6 and 6.8 mm below), and no hold drifts. Both pinches were found by random searches (`scripts/pinch_search.py`;
+# docs/hand.md, "Hand v3"):
 # - the wide one, of 40 judged by the clamp's step response (`benchmarks/step_response.py --hand v3`), is the
 #   only one with no reading reversed and every reading at least 0.90 of its change within a period (0.916);
 #   it then held 3.8-6.0 cm cubes at 0, 140, 224 and 344° with no drift;

@@ -24,7 +24,7 @@ from hand.scenes import CUBE, PLASTIC_DENSITY_KG_M3, CubeScene, CubeSceneConfig,
 from hand.spec import HANDS, HandSpec
 
 STUDIED = "v2.3"  # the hand these studies were made on (docs/experiments.md, "Spin")
-DEFAULT_HAND = HANDS[STUDIED]
+STUDIED_HAND = HANDS[STUDIED]
 
 # --- item 5 (a): can any couple of this hand turn the pinched cube 90° about the palm normal? ---
 
@@ -217,7 +217,7 @@ class CoupleOutcome:
                 "released": self.released.as_dict(), "spun_and_kept": self.spun_and_kept}
 
 
-def ideal_couple(torque_nm: float, width_m: float = 0.045, spec: HandSpec = DEFAULT_HAND, grasp: str = "pinch",
+def ideal_couple(torque_nm: float, width_m: float = 0.045, spec: HandSpec = STUDIED_HAND, grasp: str = "pinch",
                  rise_s: float = 3.0, hold_s: float = 0.6, release_s: float = 1.0,
                  initial_actuation: dict[str, float] | None = None) -> CoupleOutcome:
     """Apply a pure couple to the grasped cube: ramp it up over `rise_s`, hold, ramp it down, wait 1 s.
@@ -275,7 +275,7 @@ class PrescribedTurn:
 
 
 def prescribed_turn(targets_deg: tuple[float, ...] = (45.0, 90.0), width_m: float = 0.045,
-                    spec: HandSpec = DEFAULT_HAND, grasp: str = "pinch", turn_s: float = 2.0,
+                    spec: HandSpec = STUDIED_HAND, grasp: str = "pinch", turn_s: float = 2.0,
                     hold_s: float = 0.5, initial_actuation: dict[str, float] | None = None,
                     cube_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> PrescribedTurn:
     """Turn the grasped cube about the palm normal by a stiff yaw servo; leave its other axes to the grasp.

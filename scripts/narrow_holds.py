@@ -36,13 +36,17 @@ LOST = float("inf")
 
 
 def hold(case: tuple[float | None, float, float, str]) -> tuple[float, bool]:
-    """The cube's drift over a 10 s hold in mm (inf if it was lost), and whether it ends on the middle finger.
+    """The cube's drift over a 10 s hold in mm (inf if it was lost, or the grasp never held it), and whether it
+    ends on the middle finger.
 
     `raise_m` None: where the operator pinches it."""
     raise_m, width, inclination, hand = case
     offset = (0.0, 0.0, 0.0 if raise_m is None else raise_m - pinch_raise_m(width, hand))
-    scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width, palm_inclination_deg=inclination,
-                                      cube_offset_m=offset, hand=hand))
+    try:
+        scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width, palm_inclination_deg=inclination,
+                                          cube_offset_m=offset, hand=hand))
+    except PlantFault:
+        return LOST, False
     try:
         start = scene.cube_pose().position_m.copy()
         scene.advance(10.0)

@@ -16,21 +16,21 @@ from cases import print_cases
 from hand.open_loop import PASS_PALM, find_shift, replay_shift_and_pass
 from hand.scenes import pinch_raise_m
 
-HAND = "v2.3"  # the hand this study chose the raises for (hand v3's own narrow pinch: hand/scenes.py)
+STUDIED = "v2.3"  # the hand this study chose the raises for (hand v3's own narrow pinch: hand/scenes.py)
 WIDTHS_M = (0.028, 0.029, 0.030, 0.033, 0.036)
 RAISES_M = (0.0, 0.006, 0.009, 0.010, 0.012, 0.015, 0.018)
 
 
 def run(case: tuple[float, float]) -> dict[str, object]:
     width, raise_m = case
-    offset = (0.0, 0.0, raise_m - pinch_raise_m(width, HAND))  # from where the operator now pinches it
+    offset = (0.0, 0.0, raise_m - pinch_raise_m(width, STUDIED))  # from where the operator now pinches it
     row: dict[str, object] = {"width_m": width, "raise_mm": round(raise_m * 1000, 1)}
-    swing = find_shift(width, cube_offset_m=offset, hand=HAND)
+    swing = find_shift(width, cube_offset_m=offset, hand=STUDIED)
     row["swing"] = swing
     if swing is None:
         return {**row, "shift": {"succeeded": False}}
     for palm in (0.0, PASS_PALM):
-        result = replay_shift_and_pass(width, swing, cube_offset_m=offset, pass_palm=palm, hand=HAND)
+        result = replay_shift_and_pass(width, swing, cube_offset_m=offset, pass_palm=palm, hand=STUDIED)
         row["shift"] = result["shift"]
         row[f"pass_palm_{palm:g}"] = result["pass"]
     return row

@@ -41,6 +41,7 @@ from hand.sensors import nominal_ranges
 from hand.spec import HANDS
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+import narrow_holds  # this folder's: its 10 s hold
 import step_response  # the benchmark's own responses and judge
 
 HAND = "v3"
@@ -85,20 +86,8 @@ def install(kind: str, c: dict[str, float]) -> None:
 
 
 def held_drift_mm(width_m: float, inclination_deg: float) -> float:
-    """The cube's drift over a 10 s hold in mm; inf if the grasp lost it."""
-    try:
-        scene = scenes.CubeScene(scenes.CubeSceneConfig(grasp="pinch", cube_width_m=width_m,
-                                                        palm_inclination_deg=inclination_deg, hand=HAND))
-    except PlantFault:
-        return math.inf
-    try:
-        start = scene.cube_pose().position_m.copy()
-        scene.advance(10.0)
-        return round(float(np.linalg.norm(scene.cube_pose().position_m - start)) * 1000, 2)
-    except PlantFault:
-        return math.inf
-    finally:
-        scene.close()
+    """The cube's drift over a 10 s hold in mm, where the candidate pinches it; inf if the grasp lost it."""
+    return narrow_holds.hold((None, width_m, inclination_deg, HAND))[0]
 
 
 def shift_and_pass(width_m: float) -> dict[str, object]:
@@ -130,9 +119,9 @@ def judge(job: tuple[str, dict[str, float]]) -> dict[str, object]:
     row: dict[str, object] = {"candidate": c}
     if kind == "narrow":
         for width in NARROW_WIDTHS_M:
-            row[f"{width * 100:.1f} cm"] = shift_and_pass(width)
-            if not row[f"{width * 100:.1f} cm"]["passed"]:
-                row["outcome"] = row[f"{width * 100:.1f} cm"]["why"] if width == NARROW_WIDTHS_M[0] else "a wider cube"
+            row[f"{width * 100:.1f} cm"] = found = shift_and_pass(width)
+            if not found["passed"]:
+                row["outcome"] = found["why"] if width == NARROW_WIDTHS_M[0] else "a wider cube"
                 return row
         row["holds_mm"] = {f"{w * 100:.1f} cm at {a:g}°": held_drift_mm(w, a) for w in (0.028, 0.036)
                            for a in (90.0, 180.0, 270.0)}

@@ -21,7 +21,7 @@ from cases import print_cases
 
 from hand.scenes import INITIAL_GRASP
 from hand.spec import HandSpec
-from hand.spin_probes import DEFAULT_HAND, ideal_couple  # DEFAULT_HAND: the studied hand, v2.3
+from hand.spin_probes import STUDIED_HAND, ideal_couple
 
 
 def variant(pad_m: float = 0.0, finger_friction: float | None = None, twist: float | None = None) -> HandSpec:
@@ -29,7 +29,7 @@ def variant(pad_m: float = 0.0, finger_friction: float | None = None, twist: flo
     changes = {"pad_radius_m": pad_m} if pad_m else {}
     if twist is not None:
         changes["twist_stiffness_nm_per_rad"] = twist
-    spec = DEFAULT_HAND.with_soft_chains(**changes)
+    spec = STUDIED_HAND.with_soft_chains(**changes)
     if finger_friction is not None:
         spec = replace(spec, materials=replace(spec.materials, lateral_friction=finger_friction))
     return spec

@@ -18,7 +18,7 @@ from __future__ import annotations
 from cases import print_cases
 
 from hand.spec import HandSpec
-from hand.spin_probes import DEFAULT_HAND, prescribed_turn  # DEFAULT_HAND: the studied hand, v2.3
+from hand.spin_probes import STUDIED_HAND, prescribed_turn
 
 CASES: list[tuple[str, float | None, float | None, str]] = [  # (label, twist, lateral N·m/rad, grasp)
     ("the hand (twist 0.12, lateral 0.30), pinch", None, None, "pinch"),
@@ -33,7 +33,7 @@ CASES: list[tuple[str, float | None, float | None, str]] = [  # (label, twist, l
 def knots(twist: float | None, lateral: float | None) -> HandSpec:
     """The hand with every finger's and the thumb tip's passive knots changed (None: as they are)."""
     changes = {"twist_stiffness_nm_per_rad": twist, "lateral_stiffness_nm_per_rad": lateral}
-    return DEFAULT_HAND.with_soft_chains(**{k: v for k, v in changes.items() if v is not None})
+    return STUDIED_HAND.with_soft_chains(**{k: v for k, v in changes.items() if v is not None})
 
 
 def run(case: tuple[str, float | None, float | None, str], width_m: float) -> dict[str, object]:

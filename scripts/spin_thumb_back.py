@@ -30,14 +30,14 @@ from __future__ import annotations
 from cases import print_cases
 
 from hand.scenes import INITIAL_GRASP, cube_start_position
-from hand.spin_probes import DEFAULT_HAND, Couple, prescribed_turn, try_couple  # the studied hand, v2.3
+from hand.spin_probes import STUDIED_HAND, Couple, prescribed_turn, try_couple
 
-THUMB_BACK = DEFAULT_HAND.with_thumb(back_m=0.018)  # its base at y = -30 mm instead of -12
+THUMB_BACK = STUDIED_HAND.with_thumb(back_m=0.018)  # its base at y = -30 mm instead of -12
 CUBE_Y_M = 0.014  # the 6.4 cm sweep clears the thumb's column and the finger roots
 OFFSET_M = (0.0, CUBE_Y_M - float(cube_start_position(0.045, "palm")[1]), 0.0)
 CUBE_Y_HERE_M = 0.030
 OFFSET_HERE_M = (0.0, CUBE_Y_HERE_M - float(cube_start_position(0.045, "palm")[1]), 0.0)
-LONG_TIP = DEFAULT_HAND.with_thumb(tip_links=10, back_m=0.018)
+LONG_TIP = STUDIED_HAND.with_thumb(tip_links=10, back_m=0.018)
 LONG_TIP_GRASP = {"thumb.tip": 0.7, "thumb.scaffold.1": 0.0}  # the pad on the top face, 1.6 and 3.2 mm from its centre
 OFFSET_LONG_M = (0.0, 0.020 - float(cube_start_position(0.045, "palm")[1]), 0.0)
 

@@ -46,7 +46,7 @@ skills:
     # towards the little finger: sequences/shift.yaml's funnel with a longer demonstration, so that one shift
     # moves the cube the centimetre the task asks. Hand v3, 10 perturbed starts (`funnels experiment robustness`,
     # docs/experiments.md): with 1.5 cm the cube moves +9.6 to +12.5 mm, 9 of 10 by 1 cm or more; with 2 cm
-    # (hand v2.3's), +15 mm, but 4 of 10 tumble over (turned about 100°); with 1.75 cm, 2 of 10; with 1.2 cm,
+    # (hand v2.3's), +15 mm, but 4 of 10 tumble over (turned about 100°); with 1.75 cm, 2 of 10 fail; with 1.2 cm,
     # +8.5 to +10.5 mm. (On v2.3 shift.yaml's 1 cm moved it 7 mm, and a second shift snapped it over.)
     type: funnel
     demo: {translate_m: 0.015, axis: x, over_s: 2.0}

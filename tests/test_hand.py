@@ -417,9 +417,9 @@ def test_a_turn_imposed_on_the_pinched_cube_tips_it_through_the_twist_knots_and_
     assert middle["at_mm"][2] > 10.0 and middle["friction_n"][2] < -weight_n, middle
     assert abs(middle["friction_n"][2]) > 2.0 * middle["n"], middle
     assert not turn.spun_and_kept, turn
-    from hand.spec import DEFAULT_HAND
+    from hand.spin_probes import STUDIED_HAND
 
-    stiff = DEFAULT_HAND.with_soft_chains(twist_stiffness_nm_per_rad=1.0)
+    stiff = STUDIED_HAND.with_soft_chains(twist_stiffness_nm_per_rad=1.0)  # v2.3's, as the turn above
     assert prescribed_turn((45.0,), spec=stiff).at[45.0].tilt_deg < turn.at[45.0].tilt_deg - 5.0
 
 
