@@ -75,6 +75,11 @@ def buss_step(J: np.ndarray, e: np.ndarray) -> np.ndarray:
 
 
 MEANINGFUL_GAIN = 0.02  # a reused Jacobian "lowered the error" only if by at least 2 % (not by rounding)
+# A tick makes progress only if it takes the error 0.5 % below where the last progress left it. Compared
+# tick to tick, an error that circles a plateau (down, down, up: a limit cycle of the steps and the
+# plant's answer) is "falling" two ticks in three and never runs out of patience: the 5.5 cm shift held
+# one for 770 ticks at error 0.0197 against 0.018 until the run's tick limit (docs/experiments.md).
+PROGRESS_GAIN = 0.005
 
 
 def limit_step(da: np.ndarray, max_step: float) -> np.ndarray:
@@ -143,7 +148,7 @@ class FunnelController:
         self._jacobian_id: int | None = None
         self._tried: set[int] = set()
         self._used = 0
-        self._previous_error: float | None = None
+        self._progress_mark: float | None = None  # the error at the last progress; None: judge afresh
         self._probe: ProbeRun | None = None
         self._stalled = 0
         self._last_step: tuple[np.ndarray, np.ndarray] | None = None
@@ -216,19 +221,29 @@ class FunnelController:
         if self.ticks >= self.skill.max_ticks and not self.skill.track:
             self.fail(f"out of ticks ({self.skill.max_ticks}) at error {self.error:.3f}")
             return
-        if self._previous_error is not None and self.error >= self._previous_error:
-            self._stalled += 1
-        else:
-            self._stalled = 0
+        if self._progress_mark is not None:
+            if self._progressed():
+                self._progress_mark, self._stalled = self.error, 0
+            else:
+                self._stalled += 1
         if self._stalled >= self.skill.ticks_without_progress:
             self.events.append(Event(self.ticks, "switch", self._jacobian_id, f"error {self.error:.4f} did not fall"))
             self._choose_jacobian(s, ds, a)  # steps at once with a stored one, or starts a probe
             return
         self._step(a, ds, e)
 
+    def _progressed(self) -> bool:
+        """A reaching skill's target stands still: progress is an error PROGRESS_GAIN below the last
+        progress. A tracked target moves under the funnel's feet, so there any fall since the last step
+        is progress (the error rises with the target and falls with the correction)."""
+        assert self._progress_mark is not None
+        if self.skill.track:
+            return self.error < self._progress_mark
+        return self.error <= (1.0 - PROGRESS_GAIN) * self._progress_mark
+
     def _done(self, e: np.ndarray) -> bool:
         if self.error < self.skill.threshold and self.skill.track:
-            self._previous_error = None  # on target: hold, and judge progress afresh when it drifts
+            self._progress_mark = None  # on target: hold, and judge progress afresh when it drifts
             self._stalled = 0
             return True
         if self.error < self.skill.threshold:
@@ -259,7 +274,7 @@ class FunnelController:
                       f"threshold {self.skill.threshold})")
             return
         self._used += 1
-        self._previous_error = None
+        self._progress_mark = None
         self._stalled = 0
         found = self._stored_candidate(s, ds)
         self._error_at_choice, self._best_error = self.error, self.error
@@ -295,7 +310,7 @@ class FunnelController:
         self.jacobians_probed += 1
         self.events.append(Event(self.ticks, "probed", self._jacobian_id))
         self._phase = "step"
-        self._previous_error = None
+        self._progress_mark = None
 
     def _refine(self, s: np.ndarray, ds: np.ndarray, a: np.ndarray) -> None:
         """Broyden: the step just taken says how Δs really answered; fold that into J (raw units),
@@ -326,5 +341,6 @@ class FunnelController:
         new = a.copy()
         new[self._cols] = np.clip(a[self._cols] + da, 0.0, 1.0)
         self.plant.command(new)
-        self._previous_error = self.error
+        if self._progress_mark is None or self.skill.track:
+            self._progress_mark = self.error
         self.events.append(Event(self.ticks, "step", self._jacobian_id, f"|da|={np.abs(da).max():.4f}"))

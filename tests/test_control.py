@@ -595,3 +595,27 @@ def test_a_crafted_calibration_is_refused_naming_the_file_and_an_old_format_is_r
     again, _ = calibrate(*args, say=lambda line: None)
     assert len(calls) == 2
     np.testing.assert_allclose(again.predict(np.array([0.5])), model.predict(np.array([0.5])))
+
+
+class RipplingPlant(AnalyticPlant):
+    """s0 = min(a0, 0.5): a target at 0.7 cannot be reached. Its reading carries a sawtooth ripple of
+    2e-4 with a period of three control ticks, so the error circles the plateau: down, down, up."""
+
+    def __init__(self):
+        super().__init__(("a0",), ("s0",), lambda a: np.array([min(a[0], 0.5)]), np.array([0.3]))
+
+    def read(self):
+        tick = round(self.time_s / 0.2)
+        return super().read() + 2e-4 * (tick % 3)
+
+
+def test_an_error_circling_a_plateau_is_no_progress_and_the_skill_fails_within_its_budget():
+    """Compared tick to tick, down-down-up is "falling" two ticks in three: with a patience of 2 such a skill
+    stepped until its tick limit (the 5.5 cm shift on hand v3: 770 ticks at error 0.0197 against 0.018).
+    Progress is a fall of PROGRESS_GAIN below the last progress, so it runs through its Jacobians and says so."""
+    skill = FunnelSkill("plateau", ("s0",), ("a0",), np.array([0.7]), threshold=0.01, patience=2, max_ticks=400)
+    controller, _ = run(RipplingPlant(), skill, max_ticks=400)
+    assert controller.status is Status.FAILURE
+    assert "no progress after 5 Jacobians" in controller.reason, controller.reason
+    assert controller.ticks < 200
+    assert sum(ev.kind == "switch" for ev in controller.events) == 5  # the fifth stall finds the budget spent
