@@ -239,6 +239,23 @@ class HandSpec:
         return replace(self, thumb=replace(self.thumb, tip=tip, mount_xyz=(x, y - back_m, z),
                                            metacarpal_length_m=metacarpal))
 
+    def with_thumb_tip_knots(self, twist_nm_per_rad: float, lateral_nm_per_rad: float) -> HandSpec:
+        """A copy whose thumb tip's passive twist and lateral knots have these stiffnesses: a thumb tip
+        reinforced against twisting and bending sideways, to measure it before it is made
+        (docs/experiments.md, "Spin": the soft tip is what lets a pinned cube spring back)."""
+        tip = replace(self.thumb.tip, twist_stiffness_nm_per_rad=twist_nm_per_rad,
+                      lateral_stiffness_nm_per_rad=lateral_nm_per_rad)
+        return replace(self, thumb=replace(self.thumb, tip=tip))
+
+    def with_longer_palm(self, extra_m: float) -> HandSpec:
+        """A copy whose fingers stand `extra_m` further from the thumb on a palm that much longer at each
+        end (the palm stays centred on its frame): room for a cube's diagonal to sweep between the thumb
+        and the finger roots."""
+        fingers = tuple(replace(f, mount_xyz=(f.mount_xyz[0], f.mount_xyz[1] + extra_m, f.mount_xyz[2]))
+                        for f in self.fingers)
+        sx, sy, sz = self.palm_size_m
+        return replace(self, fingers=fingers, palm_size_m=(sx, sy + 2 * extra_m, sz))
+
     def fingerprint(self) -> str:
         """A short hash of every number above: a calibration made for another hand is refused."""
         text = json.dumps(asdict(self), sort_keys=True)

@@ -9,6 +9,9 @@ judged by the cube (`hand.open_loop.motion`), on hand v3 as it is:
   press the 4.5 cm cube, and how hard (`hand.open_loop.grip`, from the cube's centre, mm)?
 - **turns**: in those pins, does an imposed turn (`hand.spin_probes.prescribed_turn`) stay flat, in place,
   and stay once let go?
+- **variants** (session 17): the same imposed turn on copies of v3 that change one thing each: the palm
+  15 or 30 mm longer (the fingers that much further from the thumb), the thumb tip's twist and lateral
+  knots four or ten times as stiff, or both. Which of them keeps the turned cube in place?
 - **strokes**: the one stroke found that turns the pinned cube step by step: the middle finger curled to
   0.9 and vented again, four times, with the cube 24 mm towards the little finger and the swing at 0.3.
 - **search** (`--candidates`): random open-loop paths of one to three settings (one to four of the 16
@@ -18,7 +21,7 @@ judged by the cube (`hand.open_loop.motion`), on hand v3 as it is:
 One JSON line per case. `held` there means pinched between the thumb and a finger (`CubeMotion`): a cube
 pinned between the thumb and the palm reads False; its contacts say what holds it.
 
-    python scripts/spin_palm.py [--candidates 400] [--seed 0] [--workers 2]
+    python scripts/spin_palm.py [--candidates 400] [--seed 0] [--workers 2] [--variant "thumb tip knots x10"]
 """
 
 from __future__ import annotations
@@ -31,7 +34,7 @@ from cases import print_rows
 from funnels.plant import PlantFault
 from hand.open_loop import grip, motion
 from hand.scenes import INITIAL_GRASP, CubeScene, CubeSceneConfig
-from hand.spec import HANDS
+from hand.spec import HANDS, HandSpec
 from hand.spin_probes import prescribed_turn
 
 HAND = "v3"
@@ -43,13 +46,32 @@ STROKE_PIN = {"thumb.scaffold.2": 0.3}
 STROKE_FINGER, STROKE_CURL, STROKES = "middle.proximal", 0.9, 4
 
 
+V3 = HANDS[HAND]
+TIP = V3.thumb.tip
+VARIANT_TIPS = (0.8, 1.0)
+VARIANTS: dict[str, HandSpec] = {  # name → a copy of v3 that changes one thing (or two)
+    "palm 15 mm longer": V3.with_longer_palm(0.015),
+    "palm 30 mm longer": V3.with_longer_palm(0.030),
+    "thumb tip knots x4": V3.with_thumb_tip_knots(4 * TIP.twist_stiffness_nm_per_rad,
+                                                   4 * TIP.lateral_stiffness_nm_per_rad),
+    "thumb tip knots x10": V3.with_thumb_tip_knots(10 * TIP.twist_stiffness_nm_per_rad,
+                                                    10 * TIP.lateral_stiffness_nm_per_rad),
+    "thumb tip knots x10, palm 15 mm longer": V3.with_longer_palm(0.015).with_thumb_tip_knots(
+        10 * TIP.twist_stiffness_nm_per_rad, 10 * TIP.lateral_stiffness_nm_per_rad),
+}
+
+
 def pin(tip: float, also: dict[str, float] | None = None) -> dict[str, float]:
     """The fingers vented, the flex at 0.05 and the thumb tip at `tip`, with `also` set as well."""
     return {**VENTED, "thumb.tip": tip, "thumb.scaffold.1": 0.05, **(also or {})}
 
 
-def scene(actuation: dict[str, float], offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> CubeScene:
-    return CubeScene(CubeSceneConfig(grasp="palm", initial_actuation=actuation, cube_offset_m=offset_m, hand=HAND))
+def scene(actuation: dict[str, float], offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0),
+          variant: str | None = None) -> CubeScene:
+    """The palm grasp on v3, or on the copy of it that `variant` names (VARIANTS)."""
+    spec = VARIANTS[variant] if variant else None
+    config = CubeSceneConfig(grasp="palm", initial_actuation=actuation, cube_offset_m=offset_m, hand=HAND)
+    return CubeScene(config, spec)
 
 
 def candidate(seed: int, index: int) -> dict[str, object]:
@@ -77,13 +99,13 @@ def candidate(seed: int, index: int) -> dict[str, object]:
     return {"grasp": grasp, "cube_offset_m": [round(v, 4) for v in offset], "settings": settings}
 
 
-def search(job: tuple[int, int]) -> dict[str, object]:
+def search(job: tuple[int, int, str | None]) -> dict[str, object]:
     """Apply a candidate's settings one after another, each ramped over 1 s and held 0.8 s; the cube at the end."""
-    seed, index = job
+    seed, index, variant = job
     c = candidate(seed, index)
-    out: dict[str, object] = {"case": f"search {seed}/{index}", **c}
+    out: dict[str, object] = {"case": f"search {seed}/{index}" + (f" on {variant}" if variant else ""), **c}
     try:
-        s = scene(c["grasp"], tuple(c["cube_offset_m"]))  # type: ignore[arg-type]
+        s = scene(c["grasp"], tuple(c["cube_offset_m"]), variant)  # type: ignore[arg-type]
         start, actuation = s.cube_pose(), s.actuation()
         for setting in c["settings"]:  # type: ignore[attr-defined]
             target = actuation.copy()
@@ -112,6 +134,10 @@ def run(case: tuple[str, object]) -> dict[str, object]:
     if kind == "turn":  # the palm grasp is the same on every hand, so the copy given is the hand itself
         turn = prescribed_turn(spec=HANDS[HAND], grasp="palm", initial_actuation=pin(float(value)))  # type: ignore[arg-type]
         return {"case": f"prescribed turn, thumb tip {value}", **turn.as_dict()}
+    if kind == "variant":
+        name, tip = value  # type: ignore[misc]
+        turn = prescribed_turn(spec=VARIANTS[name], grasp="palm", initial_actuation=pin(tip))
+        return {"case": f"prescribed turn, {name}, thumb tip {tip}", **turn.as_dict()}
     s = scene(pin(0.8, STROKE_PIN), STROKE_OFFSET_M)
     start, actuation, path = s.cube_pose(), s.actuation(), []
     for stroke in range(1, STROKES + 1):
@@ -128,9 +154,12 @@ def main() -> None:
     parser.add_argument("--candidates", type=int, default=0, help="random paths to search as well")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--variant", choices=sorted(VARIANTS), help="search on this copy of v3 instead")
     args = parser.parse_args()
     cases: list[tuple[str, object]] = [*(("pin", t) for t in PIN_TIPS), *(("turn", t) for t in PIN_TIPS),
-                                       ("strokes", None), *(("search", (args.seed, i)) for i in range(args.candidates))]
+                                       *(("variant", (v, t)) for v in VARIANTS for t in VARIANT_TIPS),
+                                       ("strokes", None),
+                                       *(("search", (args.seed, i, args.variant)) for i in range(args.candidates))]
     print_rows(run, cases, args.workers)
 
 
