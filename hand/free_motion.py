@@ -43,8 +43,14 @@ def calibration_fingerprint(spec: HandSpec) -> str:
 
 def free_groups(spec: HandSpec) -> list[FreeGroup]:
     """Which actuators move which sensors with nothing touching the hand (the paper's per-actuator models)."""
-    groups = [FreeGroup((f"{f.name}.proximal", f"{f.name}.distal"),
-                        tuple(f"{f.name}.strain.{k}" for k in STRAIN_KINDS)) for f in spec.fingers]
+    sided = {side.finger: side.name for side in spec.side_bends}
+    groups = []
+    for f in spec.fingers:  # a finger with a side chamber: that chamber alone moves its lateral strain
+        kinds = [k for k in STRAIN_KINDS if not (f.name in sided and k == "lateral")]
+        strains = tuple(f"{f.name}.strain.{k}" for k in kinds)
+        groups.append(FreeGroup((f"{f.name}.proximal", f"{f.name}.distal"), strains))
+        if f.name in sided:
+            groups.append(FreeGroup((sided[f.name],), (f"{f.name}.strain.lateral",)))
     groups.append(FreeGroup(("thumb.tip",), tuple(f"thumb.strain.{k}" for k in STRAIN_KINDS)))
     groups += [FreeGroup((b.name,), (f"thumb.bend.{i}",)) for i, b in enumerate(spec.thumb.scaffold, start=1)]
     return groups

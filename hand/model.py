@@ -230,6 +230,10 @@ def _chamber_layout(spec: HandSpec, joints: list[JointInfo]) -> ChamberLayout:
         a, b = bellows.fingers
         add({f"{a}.lateral.1": 1.0, f"{b}.lateral.1": -1.0}, bellows.area_m2, bellows.arm_m,
             bellows.rest_volume_m3)
+    chains = {finger.name: finger for finger in spec.fingers}
+    for side in spec.side_bends:
+        knots = {f"{side.finger}.lateral.{c}": 1.0 for c in range(1, len(chains[side.finger].compartments) + 1)}
+        add(knots, side.area_m2, side.arm_m, side.rest_volume_m3)
     return ChamberLayout(
         incidence=np.array(rows), area_m2=np.array(area), arm_m=np.array(arm),
         rest_volume_m3=np.array(volume), min_volume_fraction=spec.pneumatics.min_volume_fraction,

@@ -69,6 +69,7 @@ class Pass:
 # pinch (`hand.scenes.V3_NARROW_PINCH_GRASP`): the palm folded further, the little finger curled less, the swing
 # eased less; it passes every width from 2.8 to 6.0 cm tried.
 PASSES = {"v2.3": Pass(), "v3": Pass(palm=0.52, little=(0.683, 0.054), swing_ease=0.78)}
+PASSES["v4"] = PASSES["v3"]  # v4 is v3 with side chambers, vented here
 
 
 @dataclass(frozen=True)

@@ -123,6 +123,25 @@ class AbductionSpec:
 
 
 @dataclass(frozen=True)
+class SideBendSpec:
+    """A chamber along one side of a finger that bends it sideways, towards the index finger.
+
+    It spans the finger's lateral knots (one at each compartment's base), as a bend chamber spans its bend
+    joints. The RH3 has none; the anchor's fingers (SoMoGym's in-hand task, after Teeple et al.) bend in both
+    planes. Hand v4 (docs/hand.md) puts one on the middle and the ring finger, which oppose the thumb in the
+    pinch: with the thumb's swing pushing the near face one way and these pads the far face the other, the
+    pinched cube gets the couple a spin needs (docs/experiments.md, "Spin"). At the largest air mass it
+    applies 250 kPa · 1.75 cm² · 8 mm = 0.35 N·m at each knot, twice a bend chamber's 0.18 N·m.
+    """
+
+    name: str  # actuator name, e.g. "middle.side"
+    finger: str
+    area_m2: float = 1.75e-4
+    arm_m: float = 0.008
+    rest_volume_m3: float = 3.0e-6
+
+
+@dataclass(frozen=True)
 class Materials:
     """Contact and friction: silicone on a plastic cube.
 
@@ -195,6 +214,7 @@ class HandSpec:
         AbductionSpec("abduction.2", ("middle", "ring")),
         AbductionSpec("abduction.3", ("ring", "little")),
     )
+    side_bends: tuple[SideBendSpec, ...] = ()  # hand v4: sideways chambers on some fingers
     pneumatics: Pneumatics = field(default_factory=Pneumatics)
     materials: Materials = field(default_factory=Materials)
     integration: Integration = field(default_factory=Integration)
@@ -208,6 +228,7 @@ class HandSpec:
         names += [joint.name for joint in self.thumb.scaffold]
         names.append(self.palm_bellows.name)
         names += [bellows.name for bellows in self.abduction]
+        names += [side.name for side in self.side_bends]  # last: every other index stays v3's
         return tuple(names)
 
     @property
@@ -258,7 +279,10 @@ class HandSpec:
 
     def fingerprint(self) -> str:
         """A short hash of every number above: a calibration made for another hand is refused."""
-        text = json.dumps(asdict(self), sort_keys=True)
+        numbers = asdict(self)
+        if not numbers["side_bends"]:  # a hand without side chambers keeps the fingerprint it had before v4
+            del numbers["side_bends"]
+        text = json.dumps(numbers, sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -268,6 +292,11 @@ HAND_V2_3 = HandSpec()  # the thumb on a 12 mm metacarpal: the hand of sessions 
 # Hand v3 (docs/hand.md, "Hand v3"): the same hand with the thumb's rigid metacarpal 36 mm long instead of 12,
 # which opposes every fingertip and, with its own pinch (hand/scenes.py), reads cleanly within a control
 # period. The default since session 15; a sequence chooses v2.3 with `scene.hand: v2.3`.
-HANDS: dict[str, HandSpec] = {"v2.3": HAND_V2_3, "v3": HAND_V2_3.with_thumb(metacarpal_length_m=0.036)}
+HAND_V3 = HAND_V2_3.with_thumb(metacarpal_length_m=0.036)
+# Hand v4 (docs/hand.md, "Hand v4"): v3 with a sideways chamber on the middle and the ring finger, the
+# finger-side actuator that the spin needs (docs/experiments.md, "Spin"). Not the default: every figure of
+# the shift and the sliding is v3's, and a v4 sequence needs its own calibration.
+HAND_V4 = replace(HAND_V3, side_bends=(SideBendSpec("middle.side", "middle"), SideBendSpec("ring.side", "ring")))
+HANDS: dict[str, HandSpec] = {"v2.3": HAND_V2_3, "v3": HAND_V3, "v4": HAND_V4}
 DEFAULT_HAND_NAME = "v3"
 DEFAULT_HAND = HANDS[DEFAULT_HAND_NAME]

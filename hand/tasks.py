@@ -57,8 +57,9 @@ class CubeScene(SceneBase):
                                             "fingertips")
     initial_actuation: dict[str, Fraction] | None = Field(None, description="the inflation the grasp is formed "
                                                           "with (default: the grasp's own)")
-    hand: Literal["v2.3", "v3"] = Field(DEFAULT_HAND_NAME, description="the simulated hand: v3 (a 36 mm thumb "
-                                        "metacarpal and its own pinch), or v2.3 (12 mm; docs/hand.md)")
+    hand: Literal["v2.3", "v3", "v4"] = Field(DEFAULT_HAND_NAME, description="the simulated hand: v3 (a 36 mm "
+                                              "thumb metacarpal and its own pinch), v4 (v3 with side chambers on "
+                                              "middle and ring) or v2.3 (12 mm; docs/hand.md)")
 
 
 class TableScene(SceneBase):

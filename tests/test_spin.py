@@ -1,0 +1,68 @@
+"""Hand v4's side chambers and the open-loop 90° turn they make possible (issue 14, item 5 (a))."""
+
+import numpy as np
+
+from hand.reach import PadKinematics
+from hand.scenes import CubeScene, CubeSceneConfig
+from hand.simulation import HandSimulation
+from hand.spec import HANDS
+
+
+def test_a_side_chamber_moves_its_fingers_pad_towards_the_index_finger_and_no_other_pad():
+    sim = HandSimulation(HANDS["v4"], gravity=False)
+    try:
+        pads, actuators = PadKinematics(sim), sim.actuators
+        vented = np.zeros(len(actuators))
+        curled = vented.copy()
+        for finger in ("middle", "ring"):  # as in the pinch: the pads face the thumb
+            curled[actuators.index(f"{finger}.proximal")] = 0.8
+        _, palm = sim.palm_pose_world()
+        for finger in ("middle", "ring"):
+            sided = curled.copy()
+            sided[actuators.index(f"{finger}.side")] = 1.0
+            before, after = pads.pads(curled), pads.pads(sided)
+            moved = {name: palm.inv().apply(after[name][0] - before[name][0]) for name in before}
+            assert moved[finger][0] < -0.01, moved[finger]  # over a centimetre towards the index (−x)
+            for other in set(moved) - {finger}:
+                np.testing.assert_allclose(moved[other], 0.0, atol=1e-6)
+    finally:
+        sim.close()
+
+
+def test_vented_side_chambers_leave_v3s_pinch_as_it_was():
+    """v4 is v3 with two more chambers: vented, they hold the cube where v3 does, and the grasp is v3's."""
+    poses = {}
+    for hand in ("v3", "v4"):
+        scene = CubeScene(CubeSceneConfig(grasp="pinch", hand=hand))
+        poses[hand] = scene.cube_pose().position_m
+        scene.close()
+    np.testing.assert_allclose(poses["v4"], poses["v3"], atol=2e-4)
+
+
+def test_the_side_chambers_against_the_swing_turn_the_pinched_cube_90_degrees_and_keep_it():
+    """Item 5 (a), judged by the cube: 90° ± 10° counter-clockwise, tilted under 10°, its centre under 1 cm
+    from where it was, still pinched between the thumb and a finger 2 s after the ramp."""
+    from hand.spin import V4_SPIN, replay_spin
+
+    outcome = replay_spin(V4_SPIN, 0.045)
+    end = outcome.end
+    assert end is not None, outcome.fault
+    assert 80.0 <= end.yaw_deg <= 100.0, end
+    assert end.tilt_deg < 10.0 and outcome.drift_m < 0.01 and end.held, end
+    assert {"thumb", "ring"} <= set(end.contacts_n)
+    assert outcome.turned
+
+
+def test_each_half_of_the_couple_alone_carries_the_cube_off_and_together_they_turn_it_in_place():
+    """The swing alone pushes the near face towards the little finger, and on v3 (no side chambers) it carries the
+    cube there, hardly turned; the side chambers alone pull the far face towards the index finger and carry it that
+    way; only together, a couple about the palm normal, do they turn it about its centre."""
+    from hand.spin import V4_SPIN, SpinPath, replay_spin
+
+    swing_alone = replay_spin(SpinPath(0.0, 0.0, V4_SPIN.swing, V4_SPIN.ramp_s, V4_SPIN.hold_s), hand="v3")
+    sides_alone = replay_spin(SpinPath(V4_SPIN.middle_side, V4_SPIN.ring_side, 0.0, V4_SPIN.ramp_s, V4_SPIN.hold_s))
+    both = replay_spin(V4_SPIN)
+    assert swing_alone.end is not None and sides_alone.end is not None and both.end is not None
+    assert swing_alone.end.dx_m > 0.01 and swing_alone.end.yaw_deg < 20.0, swing_alone.as_dict()
+    assert sides_alone.end.dx_m < -0.01 and not sides_alone.turned, sides_alone.as_dict()
+    assert abs(both.end.dx_m) < 0.01 and both.end.yaw_deg > max(swing_alone.end.yaw_deg, sides_alone.end.yaw_deg)
