@@ -14,7 +14,8 @@ Each path is found by a deterministic search and judged by the cube, never by a 
 
 These are not the skills: they show that the funnels have something to learn.
 `python scripts/open_loop_paths.py` runs them for the paper's widths and prints one JSON line each.
-Item 5 (a), the turn, is not found: `hand/spin_probes.py` holds what was tried. Both judge the cube
+Item 5 (a), the turn, is not found on this hand's actuators: `hand/spin_probes.py` holds what was tried, and
+`hand/spin.py` the path found on hand v4, whose side chambers it needs. All judge the cube
 with `motion` and read its grip with `grip`.
 """
 

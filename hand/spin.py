@@ -25,6 +25,7 @@ import numpy as np
 from funnels.plant import PlantFault
 from hand.open_loop import CubeMotion, motion
 from hand.scenes import CubeScene, CubeSceneConfig
+from hand.spec import HandSpec
 
 SWING = "thumb.scaffold.2"
 SIDES = ("middle.side", "ring.side")
@@ -74,10 +75,11 @@ class SpinOutcome:
 
 
 def replay_spin(path: SpinPath, width_m: float = 0.045, hand: str = "v4",
-                inclination_deg: float = 0.0) -> SpinOutcome:
-    """Form the pinch, run the path, hold it, and judge the cube."""
-    scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, hand=hand,
-                                      palm_inclination_deg=inclination_deg))
+                inclination_deg: float = 0.0, spec: HandSpec | None = None,
+                grasp: dict[str, float] | None = None) -> SpinOutcome:
+    """Form `hand`'s pinch (or `grasp`), run the path, hold it, and judge the cube (`spec`: a copy of the hand)."""
+    scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, hand=hand, initial_actuation=grasp,
+                                      palm_inclination_deg=inclination_deg), spec)
     try:
         start, grasp = scene.cube_pose(), scene.actuation()
         target = grasp.copy()
