@@ -22,7 +22,7 @@ from funnels.task import PlantNames, Task, fingers_of
 from funnels.tree.loader import did_you_mean
 from funnels.tree.rig import Rig
 from funnels.tree.schema import Demo, Fraction, SceneBase
-from hand.spec import DEFAULT_HAND, DEFAULT_HAND_NAME, HANDS
+from hand.spec import DEFAULT_HAND, DEFAULT_HAND_NAME, HANDS, HandSpec
 
 
 def _in_one_turn(deg: float) -> float:
@@ -80,9 +80,10 @@ def seeded_offset(seed: int, jitter_m: float) -> np.ndarray:
     return np.array([*rng.uniform(-jitter_m, jitter_m, 2), 0.0])
 
 
-def _hand_names(arm: bool) -> PlantNames:
-    actuators = DEFAULT_HAND.actuators + (("arm.x", "arm.y", "arm.z") if arm else ())
-    return PlantNames(actuators, DEFAULT_HAND.sensors, (*fingers_of(DEFAULT_HAND.sensors), "palm"))
+def _hand_names(arm: bool, hand: HandSpec = DEFAULT_HAND) -> PlantNames:
+    """The names a sequence may use: the chosen hand's (v4 has side chambers v3 has not), and the arm's."""
+    actuators = hand.actuators + (("arm.x", "arm.y", "arm.z") if arm else ())
+    return PlantNames(actuators, hand.sensors, (*fingers_of(hand.sensors), "palm"))
 
 
 def _unknown_actuators(items: Any, where: tuple[Any, ...], names: PlantNames) -> list[tuple[tuple[Any, ...], str]]:
@@ -134,7 +135,7 @@ class CubeTask(Task):
     can_render = True
 
     def names(self, scene: CubeScene) -> PlantNames:
-        return _hand_names(arm=False)
+        return _hand_names(arm=False, hand=HANDS[scene.hand])
 
     def check(self, scene: CubeScene, skills: Any, names: PlantNames) -> list[tuple[tuple[Any, ...], str]]:
         errors = _unknown_actuators(scene.disabled_actuators, ("scene", "disabled_actuators"), names)

@@ -1,6 +1,9 @@
 """Hand v4's side chambers and the open-loop 90° turn they make possible (issue 14, item 5 (a))."""
 
+from pathlib import Path
+
 import numpy as np
+import pytest
 
 from hand.reach import PadKinematics
 from hand.scenes import CubeScene, CubeSceneConfig
@@ -66,3 +69,15 @@ def test_each_half_of_the_couple_alone_carries_the_cube_off_and_together_they_tu
     assert swing_alone.end.dx_m > 0.01 and swing_alone.end.yaw_deg < 20.0, swing_alone.as_dict()
     assert sides_alone.end.dx_m < -0.01 and not sides_alone.turned, sides_alone.as_dict()
     assert abs(both.end.dx_m) < 0.01 and both.end.yaw_deg > max(swing_alone.end.yaw_deg, sides_alone.end.yaw_deg)
+
+
+def test_a_sequence_may_name_v4s_side_chambers_on_v4_and_is_refused_them_on_v3():
+    from funnels.tree.loader import SequenceError, load_sequence
+
+    on_v4 = ("scene.hand=v4", "skills.spin.actuators=[thumb.scaffold.2, middle.side, ring.side]")
+    file = Path(__file__).parents[1] / "sequences" / "cube_reconfiguration.yaml"
+    sequence = load_sequence(file, on_v4)
+    assert sequence.skills["spin"].actuators[1:] == ["middle.side", "ring.side"]
+    with pytest.raises(SequenceError) as refused:
+        load_sequence(file, ("scene.hand=v3", on_v4[1]))
+    assert "skills.spin.actuators.1: unknown actuator 'middle.side'" in str(refused.value.errors)
