@@ -2,7 +2,7 @@
 
 Hand v4 is v3 with a side chamber on the middle and the ring finger (`hand.spec.SideBendSpec`). From v4's
 pinch (v3's: the thumb pad on the cube's near face, the middle and ring pads on its far face), the path ramps
-both side chambers and the thumb's swing together over `ramp_s`, then holds them:
+both side chambers and the thumb's swing (with its roll, flex and tip) together over `ramp_s`, then holds them:
 - the swing carries the thumb's pad along the near face towards the little finger (+x);
 - the side chambers carry the middle and ring pads along the far face towards the index finger (−x).
 
@@ -10,9 +10,11 @@ The two make the couple about the palm normal that a turn about the cube's centr
 hint); v3's fingers have no such motion (their abduction bellows turn the pinched cube under 1°,
 docs/experiments.md). The pads give as the diagonal comes round (issue 14's second hint) because the
 fingers are soft. The cube is judged `hold_s` after the ramp with the actuation still held: the turn is
-kept by the pads that made it, and let go it springs back (the pads never slip).
+kept by the pads that made it. Ramped back to the grasp's actuation the cube turns back with them (from +83.4°
+to +2.5° at 4.5 cm): the pads never slip.
 
-`find_spin` is the deterministic grid search that chose `V4_SPIN`; `python scripts/spin_side_bend.py` runs it.
+`random_paths` and `local_paths` are the deterministic searches that chose `V4_SPIN` (`candidates` and
+`refinements` the first one, at one width); `python scripts/spin_side_bend.py` runs them.
 These paths are not the spin skill: they show that the plant can do what the spin funnel must learn.
 """
 
@@ -27,7 +29,7 @@ from hand.open_loop import CubeMotion, motion
 from hand.scenes import CubeScene, CubeSceneConfig
 from hand.spec import HandSpec
 
-SWING = "thumb.scaffold.2"
+SWING, ROLL, FLEX, TIP = "thumb.scaffold.2", "thumb.scaffold.3", "thumb.scaffold.1", "thumb.tip"
 SIDES = ("middle.side", "ring.side")
 TICK_S = 0.5  # the ramp's set-points, as a slow operator's: the plant settles within each
 # Issue 14, item 5 (a): 90° ± 10° counter-clockwise, tilted under 10°, the centre moved under 1 cm, held.
@@ -36,13 +38,30 @@ TURN_DEG, TURN_TOLERANCE_DEG, MAX_TILT_DEG, MAX_DRIFT_M = 90.0, 10.0, 10.0, 0.01
 
 @dataclass(frozen=True)
 class SpinPath:
-    """Both side chambers to their levels and the swing raised by `swing` over `ramp_s`, then held `hold_s`."""
+    """Both side chambers to their levels and the thumb's swing, roll, flex and tip changed by these amounts
+    (from the pinch's own, within 0..1), all ramped together over `ramp_s`, then held `hold_s`."""
 
     middle_side: float
     ring_side: float
-    swing: float  # added to the pinch's own swing
+    swing: float
+    roll: float = 0.0
+    flex: float = 0.0
+    tip: float = 0.0
     ramp_s: float = 10.0
     hold_s: float = 2.0
+
+    def target(self, actuators: tuple[str, ...], grasp: np.ndarray, hand: str) -> np.ndarray:
+        """The actuation the ramp ends at, from the grasp."""
+        target = grasp.copy()
+        for name, level in zip(SIDES, (self.middle_side, self.ring_side), strict=True):
+            if name in actuators:
+                target[actuators.index(name)] = level
+            elif level:
+                raise ValueError(f"hand {hand} has no {name}: only v4 can run a path that uses it")
+        for name, change in ((SWING, self.swing), (ROLL, self.roll), (FLEX, self.flex), (TIP, self.tip)):
+            i = actuators.index(name)
+            target[i] = float(np.clip(grasp[i] + change, 0.0, 1.0))
+        return target
 
 
 @dataclass(frozen=True)
@@ -82,13 +101,7 @@ def replay_spin(path: SpinPath, width_m: float = 0.045, hand: str = "v4",
                                       palm_inclination_deg=inclination_deg), spec)
     try:
         start, grasp = scene.cube_pose(), scene.actuation()
-        target = grasp.copy()
-        for name, level in zip(SIDES, (path.middle_side, path.ring_side), strict=True):
-            if name in scene.actuators:
-                target[scene.actuators.index(name)] = level
-            elif level:
-                raise ValueError(f"hand {hand} has no {name}: only v4 can run a path that uses it")
-        target[scene.actuators.index(SWING)] += path.swing
+        target = path.target(tuple(scene.actuators), grasp, hand)
         ticks = max(1, round(path.ramp_s / TICK_S))
         for k in range(1, ticks + 1):
             scene.command(grasp + (target - grasp) * k / ticks)
@@ -101,25 +114,28 @@ def replay_spin(path: SpinPath, width_m: float = 0.045, hand: str = "v4",
         scene.close()
 
 
+# The first search (session 17, `scripts/spin_side_bend.py --search grid`): the side chambers and the swing only,
+# judged at 4.5 cm. Its best turns the cube there and nowhere else (docs/experiments.md).
 SIDE_LEVELS = (0.5, 0.6, 0.7, 0.8)
 SWING_LEVELS = (0.2, 0.22, 0.24)
 RAMPS_S = (6.0, 10.0)
 
 
 def candidates() -> list[SpinPath]:
-    """`find_spin`'s grid, in a fixed order."""
-    return [SpinPath(m, r, s, t) for m in SIDE_LEVELS for r in SIDE_LEVELS for s in SWING_LEVELS for t in RAMPS_S]
+    """The grid search's first stage, in a fixed order."""
+    return [SpinPath(m, r, s, ramp_s=t)
+            for m in SIDE_LEVELS for r in SIDE_LEVELS for s in SWING_LEVELS for t in RAMPS_S]
 
 
 def refinements(path: SpinPath) -> list[SpinPath]:
-    """The second stage: a finer grid about the first stage's best (its own levels excluded)."""
+    """The grid search's second stage: a finer grid about the first stage's best (its own levels excluded)."""
     found = []
     for dm in (-0.05, 0.0, 0.05, 0.1):
         for dr in (-0.05, 0.0, 0.05):
             for ds in (-0.01, 0.0, 0.01, 0.02):
                 for ramp in (path.ramp_s, path.ramp_s * 1.4):
                     candidate = SpinPath(round(path.middle_side + dm, 3), round(path.ring_side + dr, 3),
-                                         round(path.swing + ds, 3), ramp)
+                                         round(path.swing + ds, 3), ramp_s=ramp)
                     if candidate != path and 0.0 <= candidate.middle_side <= 1.0 and 0.0 <= candidate.ring_side <= 1.0:
                         found.append(candidate)
     return found
@@ -130,6 +146,46 @@ def best(outcomes: list[SpinOutcome]) -> SpinOutcome:
     return max(outcomes, key=lambda o: o.margin)
 
 
-# Found by `python scripts/spin_side_bend.py` (session 17): the best of its 96 paths and their 95 refinements at
-# 4.5 cm (4 and 2 of them turn the cube as item 5 (a) asks: a narrow region, docs/experiments.md).
-V4_SPIN = SpinPath(middle_side=0.85, ring_side=0.45, swing=0.24, ramp_s=14.0)
+GRID_SPIN = SpinPath(middle_side=0.85, ring_side=0.45, swing=0.24, ramp_s=14.0)  # the grid search's best
+
+# The second search (`--search robust`, the default): the thumb's roll, flex and tip as well, each path judged by
+# its worst of three widths, so that the turn it finds is not a single width's. Random paths first, then random
+# steps about the best of them.
+ROBUST_WIDTHS_M = (0.044, 0.045, 0.046)
+RANDOM_SEED, RANDOM_PATHS = 0, 60
+LOCAL_SEED, LOCAL_PATHS = 1, 40
+LOCAL_STEP = (0.06, 0.06, 0.015, 0.04, 0.03, 0.03)  # of middle_side, ring_side, swing, roll, flex, tip
+
+
+def random_paths(seed: int = RANDOM_SEED, n: int = RANDOM_PATHS) -> list[SpinPath]:
+    rng = np.random.default_rng(seed)
+    paths = []
+    for _ in range(n):
+        middle, ring, swing = rng.uniform(0.4, 1.0), rng.uniform(0.3, 0.8), rng.uniform(0.16, 0.3)
+        roll = rng.choice([0.0, 0.0, rng.uniform(0.0, 0.3)])  # a third of the paths roll the thumb
+        flex, tip, ramp = rng.uniform(-0.15, 0.1), rng.uniform(-0.1, 0.2), rng.choice([8.0, 14.0, 20.0])
+        paths.append(SpinPath(round(float(middle), 2), round(float(ring), 2), round(float(swing), 3),
+                              round(float(roll), 2), round(float(flex), 2), round(float(tip), 2), ramp_s=float(ramp)))
+    return paths
+
+
+def local_paths(around: SpinPath, seed: int = LOCAL_SEED, n: int = LOCAL_PATHS) -> list[SpinPath]:
+    rng = np.random.default_rng(seed)
+    base = np.array([around.middle_side, around.ring_side, around.swing, around.roll, around.flex, around.tip])
+    paths = []
+    for _ in range(n):
+        v = base + rng.normal(0.0, 1.0, 7)[:6] * np.array(LOCAL_STEP)  # the seventh draw was the ramp's, unused
+        ramp = float(rng.choice([6.0, 8.0, 10.0]))
+        v[3] = max(0.0, v[3])
+        paths.append(SpinPath(*(round(float(x), 3) for x in v), ramp_s=ramp))
+    return paths
+
+
+def worst_of(outcomes: list[SpinOutcome]) -> SpinOutcome:
+    """A path judged at several widths is as good as its worst."""
+    return min(outcomes, key=lambda o: o.margin)
+
+
+# Found by `python scripts/spin_side_bend.py` (session 17): the best of 60 random paths and 40 steps about the best
+# of them, by its worst of 4.4, 4.5 and 4.6 cm; it turns every cube from 4.2 to 4.6 cm (docs/experiments.md).
+V4_SPIN = SpinPath(middle_side=0.41, ring_side=0.59, swing=0.309, roll=0.157, flex=-0.135, tip=0.119, ramp_s=8.0)

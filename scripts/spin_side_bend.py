@@ -1,15 +1,18 @@
 """Item 5 (a) on hand v4: search and replay the open-loop 90° turn of the pinched cube (`hand.spin`).
 
-    python scripts/spin_side_bend.py [--workers 2]                   # the grid at 4.5 cm; the best last
-    python scripts/spin_side_bend.py --replay [--widths 0.04 0.045 0.05] [--inclinations 0 30]
+    python scripts/spin_side_bend.py [--workers 2]                   # the robust search; its best last (5 min)
+    python scripts/spin_side_bend.py --search grid                   # the first search, at 4.5 cm only (3 min)
+    python scripts/spin_side_bend.py --replay [--widths 0.042 0.045 0.047] [--inclinations 0 30] [--grid]
     python scripts/spin_side_bend.py --compare sequences/cube_reconfiguration.yaml
 
-The search prints one JSON line per path of `hand.spin.candidates()` (side chambers, swing, ramp) and of
-`hand.spin.refinements()` about the best of those, each judged by the cube a `hold_s` after the ramp with the
-actuation held, then the best as its last line. `--replay` runs
-the kept path `hand.spin.V4_SPIN` at each width and inclination given instead. `--compare` asks whether a spin
-funnel could learn that path from the sequence's spin demonstration (on v4): it records the demonstration, then
-runs the path from the same grasp, and prints how each sensor's Δs changed in both (normalised), then one JSON line.
+The robust search judges each path by its worst of `hand.spin.ROBUST_WIDTHS_M`: `hand.spin.random_paths()`, then
+`hand.spin.local_paths()` about the best of them. The grid search judges `hand.spin.candidates()` and
+`hand.spin.refinements()` about the best of those at 4.5 cm. Each prints one JSON line per path (judged by the cube
+a `hold_s` after the ramp with the actuation held), then the best as its last line. `--replay` runs the kept
+path `hand.spin.V4_SPIN` (`--grid`: `hand.spin.GRID_SPIN`, also for `--compare`) at each width and inclination.
+`--compare` asks whether a spin funnel could learn that path from the sequence's spin demonstration (on v4): it
+records the demonstration, then runs the path from the same grasp, and prints how each sensor's Δs changed in
+both (normalised), then one JSON line.
 """
 
 from __future__ import annotations
@@ -18,19 +21,54 @@ import argparse
 import json
 from concurrent.futures import ProcessPoolExecutor
 
-from hand.spin import SIDES, SWING, TICK_S, V4_SPIN, SpinOutcome, SpinPath, best, candidates, refinements, replay_spin
+from hand.spin import (
+    GRID_SPIN,
+    ROBUST_WIDTHS_M,
+    TICK_S,
+    V4_SPIN,
+    SpinOutcome,
+    SpinPath,
+    best,
+    candidates,
+    local_paths,
+    random_paths,
+    refinements,
+    replay_spin,
+    worst_of,
+)
 
 
 def _search(path: SpinPath) -> SpinOutcome:
     return replay_spin(path)
 
 
-def _replay(case: tuple[float, float]) -> SpinOutcome:
-    width, inclination = case
-    return replay_spin(V4_SPIN, width, inclination_deg=inclination)
+def _replay(case: tuple[SpinPath, float, float]) -> SpinOutcome:
+    path, width, inclination = case
+    return replay_spin(path, width, inclination_deg=inclination)
 
 
-def compare(sequence_file: str, skill: str = "spin") -> None:
+def _robust(path: SpinPath) -> list[SpinOutcome]:
+    return [replay_spin(path, width) for width in ROBUST_WIDTHS_M]
+
+
+def _robust_row(outcomes: list[SpinOutcome]) -> dict[str, object]:
+    worst = worst_of(outcomes)
+    return {**worst.as_dict(), "worst_width_m": worst.width_m,
+            "at": {f"{o.width_m:g}": o.as_dict().get("end") for o in outcomes}}
+
+
+def robust_search(pool: ProcessPoolExecutor) -> None:
+    judged = list(pool.map(_robust, random_paths()))
+    first = worst_of(max(judged, key=lambda os: worst_of(os).margin)).path
+    judged += list(pool.map(_robust, local_paths(first)))
+    for outcomes in judged:
+        print(json.dumps(_robust_row(outcomes)))
+    found = max(judged, key=lambda os: worst_of(os).margin)
+    turned = sum(worst_of(os).turned for os in judged)
+    print(json.dumps({"best": _robust_row(found), "turned_at_every_width": turned, "paths": len(judged)}))
+
+
+def compare(sequence_file: str, path: SpinPath, skill: str = "spin") -> None:
     """The demonstration's change of Δs against the path's, sensor by sensor, from the same grasp on v4."""
     from funnels.tree.loader import load_sequence
     from funnels.tree.rig import build_rig
@@ -43,16 +81,13 @@ def compare(sequence_file: str, skill: str = "spin") -> None:
         start = deformation.state(plant.read(), held)
         demonstrated = deformation.state(rig.demonstrate(sequence.skills[skill].demo)[-1], held)
         rig.restart()
-        grasp, target = plant.actuation(), plant.actuation()
-        actuators = list(plant.actuators)
-        for name, level in zip(SIDES, (V4_SPIN.middle_side, V4_SPIN.ring_side), strict=True):
-            target[actuators.index(name)] = level
-        target[actuators.index(SWING)] += V4_SPIN.swing
-        ticks = round(V4_SPIN.ramp_s / TICK_S)
+        grasp = plant.actuation()
+        target = path.target(tuple(plant.actuators), grasp, "v4")
+        ticks = round(path.ramp_s / TICK_S)
         for k in range(1, ticks + 1):
             plant.command(grasp + (target - grasp) * k / ticks)
             plant.advance(TICK_S)
-        plant.advance(V4_SPIN.hold_s)
+        plant.advance(path.hold_s)
         turned = deformation.state(plant.read(), plant.actuation())
         span = deformation.normaliser.span
         changes = ((demonstrated - start) / span, (turned - start) / span)
@@ -74,15 +109,21 @@ def main() -> None:
     parser.add_argument("--widths", type=float, nargs="+", default=[0.045], help="--replay: cube widths, m")
     parser.add_argument("--inclinations", type=float, nargs="+", default=[0.0], help="--replay: palm, degrees")
     parser.add_argument("--compare", metavar="SEQUENCE", help="the sequence's spin demonstration against the path")
+    parser.add_argument("--search", choices=["robust", "grid"], default="robust")
+    parser.add_argument("--grid", action="store_true", help="--replay, --compare: the grid search's path instead")
     args = parser.parse_args()
     if args.compare:
-        compare(args.compare)
+        compare(args.compare, GRID_SPIN if args.grid else V4_SPIN)
         return
     with ProcessPoolExecutor(args.workers) as pool:
         if args.replay:
-            cases = [(w, i) for w in args.widths for i in args.inclinations]
-            for (_width, inclination), outcome in zip(cases, pool.map(_replay, cases), strict=True):
+            path = GRID_SPIN if args.grid else V4_SPIN
+            cases = [(path, w, i) for w in args.widths for i in args.inclinations]
+            for (_path, _width, inclination), outcome in zip(cases, pool.map(_replay, cases), strict=True):
                 print(json.dumps({**outcome.as_dict(), "inclination_deg": inclination}))
+            return
+        if args.search == "robust":
+            robust_search(pool)
             return
         outcomes = list(pool.map(_search, candidates()))
         outcomes += list(pool.map(_search, refinements(best(outcomes).path)))

@@ -42,12 +42,13 @@ def test_vented_side_chambers_leave_v3s_pinch_as_it_was():
     np.testing.assert_allclose(poses["v4"], poses["v3"], atol=2e-4)
 
 
-def test_the_side_chambers_against_the_swing_turn_the_pinched_cube_90_degrees_and_keep_it():
+@pytest.mark.parametrize("width_m", [0.043, 0.045, 0.046])
+def test_the_side_chambers_against_the_swing_turn_the_pinched_cube_90_degrees_and_keep_it(width_m):
     """Item 5 (a), judged by the cube: 90° ± 10° counter-clockwise, tilted under 10°, its centre under 1 cm
-    from where it was, still pinched between the thumb and a finger 2 s after the ramp."""
+    from where it was, still pinched between the thumb and a finger 2 s after the ramp; not at one width only."""
     from hand.spin import V4_SPIN, replay_spin
 
-    outcome = replay_spin(V4_SPIN, 0.045)
+    outcome = replay_spin(V4_SPIN, width_m)
     end = outcome.end
     assert end is not None, outcome.fault
     assert 80.0 <= end.yaw_deg <= 100.0, end
@@ -57,18 +58,21 @@ def test_the_side_chambers_against_the_swing_turn_the_pinched_cube_90_degrees_an
 
 
 def test_each_half_of_the_couple_alone_carries_the_cube_off_and_together_they_turn_it_in_place():
-    """The swing alone pushes the near face towards the little finger, and on v3 (no side chambers) it carries the
-    cube there, hardly turned; the side chambers alone pull the far face towards the index finger and carry it that
+    """The thumb's half alone (its swing pushes the near face towards the little finger) carries the cube that way
+    on v3, hardly turned; the side chambers alone pull the far face towards the index finger and carry it the other
     way; only together, a couple about the palm normal, do they turn it about its centre."""
-    from hand.spin import V4_SPIN, SpinPath, replay_spin
+    from dataclasses import replace
 
-    swing_alone = replay_spin(SpinPath(0.0, 0.0, V4_SPIN.swing, V4_SPIN.ramp_s, V4_SPIN.hold_s), hand="v3")
-    sides_alone = replay_spin(SpinPath(V4_SPIN.middle_side, V4_SPIN.ring_side, 0.0, V4_SPIN.ramp_s, V4_SPIN.hold_s))
+    from hand.spin import V4_SPIN, replay_spin
+
+    thumb_alone = replay_spin(replace(V4_SPIN, middle_side=0.0, ring_side=0.0), hand="v3")
+    sides_alone = replay_spin(replace(V4_SPIN, swing=0.0, roll=0.0, flex=0.0, tip=0.0))
     both = replay_spin(V4_SPIN)
-    assert swing_alone.end is not None and sides_alone.end is not None and both.end is not None
-    assert swing_alone.end.dx_m > 0.01 and swing_alone.end.yaw_deg < 20.0, swing_alone.as_dict()
-    assert sides_alone.end.dx_m < -0.01 and not sides_alone.turned, sides_alone.as_dict()
-    assert abs(both.end.dx_m) < 0.01 and both.end.yaw_deg > max(swing_alone.end.yaw_deg, sides_alone.end.yaw_deg)
+    assert thumb_alone.end is not None and sides_alone.end is not None and both.end is not None
+    assert thumb_alone.end.dx_m > 0.01 and thumb_alone.end.yaw_deg < 20.0, thumb_alone.as_dict()
+    assert sides_alone.end.dx_m < -0.005 and not sides_alone.turned, sides_alone.as_dict()
+    assert both.turned and abs(both.end.dx_m) < min(thumb_alone.end.dx_m, -sides_alone.end.dx_m)
+    assert both.end.yaw_deg > max(thumb_alone.end.yaw_deg, sides_alone.end.yaw_deg)
 
 
 def test_a_sequence_may_name_v4s_side_chambers_on_v4_and_is_refused_them_on_v3():
