@@ -1,6 +1,6 @@
 """Item 5 (a) on hand v4: search and replay the open-loop 90° turn of the pinched cube (`hand.spin`).
 
-    python scripts/spin_side_bend.py [--workers 2]                   # the robust search; its best last (5 min)
+    python scripts/spin_side_bend.py [--workers 2] [--widths 0.06]   # the robust search; its best last (8 min)
     python scripts/spin_side_bend.py --search grid                   # the first search, at 4.5 cm only (3 min)
     python scripts/spin_side_bend.py --replay [--widths 0.042 0.045 0.047] [--inclinations 0 30] [--grid]
     python scripts/spin_side_bend.py --compare sequences/cube_reconfiguration.yaml
@@ -47,8 +47,9 @@ def _replay(case: tuple[SpinPath, float, float]) -> SpinOutcome:
     return replay_spin(path, width, inclination_deg=inclination)
 
 
-def _robust(path: SpinPath) -> list[SpinOutcome]:
-    return [replay_spin(path, width) for width in ROBUST_WIDTHS_M]
+def _robust(job: tuple[SpinPath, tuple[float, ...]]) -> list[SpinOutcome]:
+    path, widths = job
+    return [replay_spin(path, width) for width in widths]
 
 
 def _robust_row(outcomes: list[SpinOutcome]) -> dict[str, object]:
@@ -57,10 +58,10 @@ def _robust_row(outcomes: list[SpinOutcome]) -> dict[str, object]:
             "at": {f"{o.width_m:g}": o.as_dict().get("end") for o in outcomes}}
 
 
-def robust_search(pool: ProcessPoolExecutor) -> None:
-    judged = list(pool.map(_robust, random_paths()))
+def robust_search(pool: ProcessPoolExecutor, widths: tuple[float, ...] = ROBUST_WIDTHS_M) -> None:
+    judged = list(pool.map(_robust, [(p, widths) for p in random_paths()]))
     first = worst_of(max(judged, key=lambda os: worst_of(os).margin)).path
-    judged += list(pool.map(_robust, local_paths(first)))
+    judged += list(pool.map(_robust, [(p, widths) for p in local_paths(first)]))
     for outcomes in judged:
         print(json.dumps(_robust_row(outcomes)))
     found = max(judged, key=lambda os: worst_of(os).margin)
@@ -106,7 +107,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--replay", action="store_true", help="replay hand.spin.V4_SPIN instead of searching")
-    parser.add_argument("--widths", type=float, nargs="+", default=[0.045], help="--replay: cube widths, m")
+    parser.add_argument("--widths", type=float, nargs="+", help="--replay (default 0.045), the robust search "
+                        "(default hand.spin.ROBUST_WIDTHS_M): cube widths, m")
     parser.add_argument("--inclinations", type=float, nargs="+", default=[0.0], help="--replay: palm, degrees")
     parser.add_argument("--compare", metavar="SEQUENCE", help="the sequence's spin demonstration against the path")
     parser.add_argument("--search", choices=["robust", "grid"], default="robust")
@@ -118,12 +120,12 @@ def main() -> None:
     with ProcessPoolExecutor(args.workers) as pool:
         if args.replay:
             path = GRID_SPIN if args.grid else V4_SPIN
-            cases = [(path, w, i) for w in args.widths for i in args.inclinations]
+            cases = [(path, w, i) for w in (args.widths or [0.045]) for i in args.inclinations]
             for (_path, _width, inclination), outcome in zip(cases, pool.map(_replay, cases), strict=True):
                 print(json.dumps({**outcome.as_dict(), "inclination_deg": inclination}))
             return
         if args.search == "robust":
-            robust_search(pool)
+            robust_search(pool, tuple(args.widths) if args.widths else ROBUST_WIDTHS_M)
             return
         outcomes = list(pool.map(_search, candidates()))
         outcomes += list(pool.map(_search, refinements(best(outcomes).path)))
