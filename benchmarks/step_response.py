@@ -13,6 +13,7 @@ control period, and whether the change ever went the wrong way first (a sign rev
         [--valve-ramp 0.08]   (the valves' flow builds up over 80 ms for the steps; the grasp is formed as always)
         [--world-scale 20]   (the same hand in a world 20 times larger, as SoMo runs Bullet)
         [--hand v3]   (another hand of hand.spec.HANDS, in its own pinch)
+        [--hand v4 --side-fill 0.3]   (v4's side chambers on slower valves of their own)
         [--metacarpal-mm 36 --pinch thumb.scaffold.1=0.35 thumb.tip=0.2]   (another thumb, another clamp)
         [--trace ACTUATOR SENSOR]...   (instead of the table: how that sensor moves, every 10 ms)
 """
@@ -118,6 +119,7 @@ def main() -> None:
     parser.add_argument("--damping", type=float, default=integration.joint_damping_nms_per_rad)
     parser.add_argument("--angular-damping", type=float, default=integration.link_angular_damping)
     parser.add_argument("--valve", type=float, default=pneumatics.full_fill_time_s, help="full fill time, s")
+    parser.add_argument("--side-fill", type=float, default=None, help="hand v4: the side chambers' full fill time, s")
     parser.add_argument("--twist-stiffness", type=float, default=DEFAULT_HAND.fingers[0].twist_stiffness_nm_per_rad,
                         help="every finger's and the thumb tip's twist knots, N·m/rad")
     parser.add_argument("--twist-decay", type=float, default=integration.velocity_decay_twist_per_s,
@@ -141,6 +143,8 @@ def main() -> None:
     hand = HANDS[args.hand].with_soft_chains(twist_stiffness_nm_per_rad=args.twist_stiffness)
     if args.metacarpal_mm:
         hand = hand.with_thumb(metacarpal_length_m=args.metacarpal_mm / 1000)
+    if args.side_fill is not None:  # hand v4: the side chambers' own valves
+        hand = replace(hand, side_bends=tuple(replace(s, full_fill_time_s=args.side_fill) for s in hand.side_bends))
     pinch = {name: float(value) for name, value in (kv.split("=", 1) for kv in args.pinch)}
     spec = replace(hand, pneumatics=replace(pneumatics, full_fill_time_s=args.valve),
                    integration=replace(integration, physics_hz=args.hz, solver_iterations=args.iterations,

@@ -109,7 +109,7 @@ class AirMassValves:
     `benchmarks/step_response.py --valve-ramp`, docs/hand.md).
     """
 
-    def __init__(self, vented_kg: np.ndarray, max_kg: np.ndarray, full_fill_time_s: float,
+    def __init__(self, vented_kg: np.ndarray, max_kg: np.ndarray, full_fill_time_s: float | np.ndarray,
                  flow_ramp_s: float = 0.0):
         self.vented_kg = np.asarray(vented_kg, float)
         self.max_kg = np.asarray(max_kg, float)

@@ -83,7 +83,7 @@ class HandSimulation:
         self._damping[[j.kind in ("twist", "lateral") for j in self.model.joints]] *= 0.5
         self.valves = AirMassValves(layout.vented_air_mass(),
                                     layout.max_air_mass(spec.pneumatics.max_gauge_pressure_pa, stiffness),
-                                    spec.pneumatics.full_fill_time_s)
+                                    np.array(spec.fill_times_s()))
         self._disabled: set[str] = set()
         self.client = direct_client()
         self._urdf_path = self._write_urdf()

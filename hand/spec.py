@@ -139,6 +139,7 @@ class SideBendSpec:
     area_m2: float = 1.75e-4
     arm_m: float = 0.008
     rest_volume_m3: float = 3.0e-6
+    full_fill_time_s: float | None = None  # None: every valve's (Pneumatics.full_fill_time_s)
 
 
 @dataclass(frozen=True)
@@ -230,6 +231,11 @@ class HandSpec:
         names += [bellows.name for bellows in self.abduction]
         names += [side.name for side in self.side_bends]  # last: every other index stays v3's
         return tuple(names)
+
+    def fill_times_s(self) -> tuple[float, ...]:
+        """Each actuator's full fill time, in `actuators` order: the valves' own unless a chamber has its own."""
+        own = {side.name: side.full_fill_time_s for side in self.side_bends if side.full_fill_time_s is not None}
+        return tuple(own.get(name, self.pneumatics.full_fill_time_s) for name in self.actuators)
 
     @property
     def sensors(self) -> tuple[str, ...]:
