@@ -100,11 +100,11 @@ def replay_spin(path: SpinPath, width_m: float = 0.045, hand: str = "v4",
     scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, hand=hand, initial_actuation=grasp,
                                       palm_inclination_deg=inclination_deg), spec)
     try:
-        start, grasp = scene.cube_pose(), scene.actuation()
-        target = path.target(tuple(scene.actuators), grasp, hand)
+        start, held = scene.cube_pose(), scene.actuation()  # the grasp as formed
+        target = path.target(tuple(scene.actuators), held, hand)
         ticks = max(1, round(path.ramp_s / TICK_S))
         for k in range(1, ticks + 1):
-            scene.command(grasp + (target - grasp) * k / ticks)
+            scene.command(held + (target - held) * k / ticks)
             scene.advance(TICK_S)
         scene.advance(path.hold_s)
         return SpinOutcome(path, width_m, motion(scene, start))
