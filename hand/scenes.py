@@ -110,8 +110,8 @@ V3_NARROW_PINCH_GRASP: dict[str, float] = {**PINCH_GRASP, "middle.proximal": 0.5
 PINCHES = {  # each hand of `hand.spec.HANDS` has its own pinch
     "v2.3": Pinch(PINCH_GRASP, {**PINCH_GRASP, **NARROW_STANDS_BACK}, NARROW_PINCH_RAISES_M),
     "v3": Pinch(V3_PINCH_GRASP, V3_NARROW_PINCH_GRASP, ((NARROW_PINCH_M, 0.0215), (math.inf, 0.0257))),
-    "v4": Pinch(V3_PINCH_GRASP, V3_NARROW_PINCH_GRASP, ((NARROW_PINCH_M, 0.0215), (math.inf, 0.0257))),  # v3's
 }
+PINCHES["v4"] = PINCHES["v3"]  # v4 is v3 with side chambers, vented in the pinch
 
 
 def pinch_raise_m(width_m: float, hand: str = DEFAULT_HAND_NAME) -> float:

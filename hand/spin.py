@@ -24,7 +24,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from funnels.plant import PlantFault
+from funnels.plant import Plant, PlantFault
 from hand.open_loop import CubeMotion, motion
 from hand.scenes import CubeScene, CubeSceneConfig
 from hand.spec import HandSpec
@@ -93,6 +93,17 @@ class SpinOutcome:
                 **({"end": self.end.as_dict()} if self.end else {"fault": self.fault})}
 
 
+def run_path(plant: Plant, path: SpinPath, hand: str = "v4") -> None:
+    """Ramp the plant from its present actuation (the grasp) to the path's end in `TICK_S` steps, then hold."""
+    held = plant.actuation()
+    target = path.target(tuple(plant.actuators), held, hand)
+    ticks = max(1, round(path.ramp_s / TICK_S))
+    for k in range(1, ticks + 1):
+        plant.command(held + (target - held) * k / ticks)
+        plant.advance(TICK_S)
+    plant.advance(path.hold_s)
+
+
 def replay_spin(path: SpinPath, width_m: float = 0.045, hand: str = "v4",
                 inclination_deg: float = 0.0, spec: HandSpec | None = None,
                 grasp: dict[str, float] | None = None) -> SpinOutcome:
@@ -100,13 +111,8 @@ def replay_spin(path: SpinPath, width_m: float = 0.045, hand: str = "v4",
     scene = CubeScene(CubeSceneConfig(grasp="pinch", cube_width_m=width_m, hand=hand, initial_actuation=grasp,
                                       palm_inclination_deg=inclination_deg), spec)
     try:
-        start, held = scene.cube_pose(), scene.actuation()  # the grasp as formed
-        target = path.target(tuple(scene.actuators), held, hand)
-        ticks = max(1, round(path.ramp_s / TICK_S))
-        for k in range(1, ticks + 1):
-            scene.command(held + (target - held) * k / ticks)
-            scene.advance(TICK_S)
-        scene.advance(path.hold_s)
+        start = scene.cube_pose()
+        run_path(scene, path, hand)
         return SpinOutcome(path, width_m, motion(scene, start))
     except PlantFault as fault:
         return SpinOutcome(path, width_m, None, str(fault))

@@ -24,7 +24,6 @@ from concurrent.futures import ProcessPoolExecutor
 from hand.spin import (
     GRID_SPIN,
     ROBUST_WIDTHS_M,
-    TICK_S,
     V4_SPIN,
     SpinOutcome,
     SpinPath,
@@ -34,6 +33,7 @@ from hand.spin import (
     random_paths,
     refinements,
     replay_spin,
+    run_path,
     worst_of,
 )
 
@@ -82,13 +82,7 @@ def compare(sequence_file: str, path: SpinPath, skill: str = "spin") -> None:
         start = deformation.state(plant.read(), held)
         demonstrated = deformation.state(rig.demonstrate(sequence.skills[skill].demo)[-1], held)
         rig.restart()
-        grasp = plant.actuation()
-        target = path.target(tuple(plant.actuators), grasp, "v4")
-        ticks = round(path.ramp_s / TICK_S)
-        for k in range(1, ticks + 1):
-            plant.command(grasp + (target - grasp) * k / ticks)
-            plant.advance(TICK_S)
-        plant.advance(path.hold_s)
+        run_path(plant, path)
         turned = deformation.state(plant.read(), plant.actuation())
         span = deformation.normaliser.span
         changes = ((demonstrated - start) / span, (turned - start) / span)
