@@ -31,7 +31,7 @@ import numpy as np
 from hand.scenes import CUBE, CubeScene, CubeSceneConfig, grasp_actuation, initial_actuation_vector
 from hand.sensors import nominal_ranges
 from hand.simulation import HandSimulation
-from hand.spec import DEFAULT_HAND, DEFAULT_HAND_NAME, HANDS, HandSpec
+from hand.spec import DEFAULT_HAND_NAME, HANDS, HandSpec
 
 PERIOD_S, SETTLED_S, SAMPLE_S = 0.2, 2.0, 0.01
 MOVED = 0.02  # of the nominal span: smaller changes are not judged
@@ -112,18 +112,16 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--steps", type=float, nargs="+", default=[0.05, 0.2])
     parser.add_argument("--conditions", nargs="+", default=["free", "clamp"], choices=["free", "clamp"])
-    integration, pneumatics = DEFAULT_HAND.integration, DEFAULT_HAND.pneumatics
-    parser.add_argument("--hz", type=float, default=integration.physics_hz)
-    parser.add_argument("--iterations", type=int, default=integration.solver_iterations)
-    parser.add_argument("--floor", type=float, default=integration.inertia_floor_kgm2, help="inertia floor, kg·m²")
-    parser.add_argument("--damping", type=float, default=integration.joint_damping_nms_per_rad)
-    parser.add_argument("--angular-damping", type=float, default=integration.link_angular_damping)
-    parser.add_argument("--valve", type=float, default=pneumatics.full_fill_time_s, help="full fill time, s")
+    parser.add_argument("--hz", type=float, help="physics rate, Hz (default: the hand's)")
+    parser.add_argument("--iterations", type=int, help="solver iterations (default: the hand's)")
+    parser.add_argument("--floor", type=float, help="inertia floor, kg·m² (default: the hand's)")
+    parser.add_argument("--damping", type=float, help="joint damping, N·m·s/rad (default: the hand's)")
+    parser.add_argument("--angular-damping", type=float, help="links' angular damping, 1/s (default: the hand's)")
+    parser.add_argument("--valve", type=float, help="full fill time, s (default: the hand's)")
     parser.add_argument("--side-fill", type=float, default=None, help="hand v4: the side chambers' full fill time, s")
-    parser.add_argument("--twist-stiffness", type=float, default=DEFAULT_HAND.fingers[0].twist_stiffness_nm_per_rad,
-                        help="every finger's and the thumb tip's twist knots, N·m/rad")
-    parser.add_argument("--twist-decay", type=float, default=integration.velocity_decay_twist_per_s,
-                        help="the twist knots' velocity decay, 1/s")
+    parser.add_argument("--twist-stiffness", type=float,
+                        help="every finger's and the thumb tip's twist knots, N·m/rad (default: the hand's)")
+    parser.add_argument("--twist-decay", type=float, help="the twist knots' velocity decay, 1/s (default: the hand's)")
     parser.add_argument("--valve-ramp", type=float, default=0.0,
                         help="the valves' flow builds up over this long, s (0: at once, as the hand runs)")
     parser.add_argument("--world-scale", type=float, default=1.0,
@@ -140,17 +138,28 @@ def main() -> None:
                              f"{SAMPLE_S * 1000:.0f} ms for 0.25 s, as fractions of its settled change (repeatable)")
     args = parser.parse_args()
 
-    hand = HANDS[args.hand].with_soft_chains(twist_stiffness_nm_per_rad=args.twist_stiffness)
+    hand = HANDS[args.hand]
+    if args.twist_stiffness is not None:
+        hand = hand.with_soft_chains(twist_stiffness_nm_per_rad=args.twist_stiffness)
     if args.metacarpal_mm:
         hand = hand.with_thumb(metacarpal_length_m=args.metacarpal_mm / 1000)
     if args.side_fill is not None:  # hand v4: the side chambers' own valves
         hand = replace(hand, side_bends=tuple(replace(s, full_fill_time_s=args.side_fill) for s in hand.side_bends))
     pinch = {name: float(value) for name, value in (kv.split("=", 1) for kv in args.pinch)}
-    spec = replace(hand, pneumatics=replace(pneumatics, full_fill_time_s=args.valve),
-                   integration=replace(integration, physics_hz=args.hz, solver_iterations=args.iterations,
-                                       inertia_floor_kgm2=args.floor, joint_damping_nms_per_rad=args.damping,
-                                       link_angular_damping=args.angular_damping,
-                                       velocity_decay_twist_per_s=args.twist_decay))
+    integration, pneumatics = hand.integration, hand.pneumatics
+
+    def given(value: float | None, default: float) -> float:
+        return default if value is None else value
+
+    valve = given(args.valve, pneumatics.full_fill_time_s)
+    spec = replace(hand, pneumatics=replace(pneumatics, full_fill_time_s=valve),
+                   integration=replace(
+                       integration, physics_hz=given(args.hz, integration.physics_hz),
+                       solver_iterations=int(given(args.iterations, integration.solver_iterations)),
+                       inertia_floor_kgm2=given(args.floor, integration.inertia_floor_kgm2),
+                       joint_damping_nms_per_rad=given(args.damping, integration.joint_damping_nms_per_rad),
+                       link_angular_damping=given(args.angular_damping, integration.link_angular_damping),
+                       velocity_decay_twist_per_s=given(args.twist_decay, integration.velocity_decay_twist_per_s)))
     names = spec.sensors
     if args.trace:
         trace(spec, args.conditions, args.steps, args.trace, args.valve_ramp, args.world_scale, pinch, args.hand)
@@ -179,9 +188,13 @@ def main() -> None:
     print(json.dumps({"settled_fraction_min": round(worst, 3), "sign_reversals": len(reversals),
                       "clamp_contacts_n": formed,
                       "reversed": reversals[:20], "responses_judged": judged,
-                      "physics_hz": args.hz, "inertia_floor_kgm2": args.floor, "joint_damping": args.damping,
-                      "angular_damping": args.angular_damping, "valve_full_fill_s": args.valve,
-                      "twist_stiffness": args.twist_stiffness, "twist_decay": args.twist_decay,
+                      "physics_hz": spec.integration.physics_hz,
+                      "inertia_floor_kgm2": spec.integration.inertia_floor_kgm2,
+                      "joint_damping": spec.integration.joint_damping_nms_per_rad,
+                      "angular_damping": spec.integration.link_angular_damping,
+                      "valve_full_fill_s": spec.pneumatics.full_fill_time_s,
+                      "twist_stiffness": spec.fingers[0].twist_stiffness_nm_per_rad,
+                      "twist_decay": spec.integration.velocity_decay_twist_per_s,
                       "valve_ramp_s": args.valve_ramp, "world_scale": args.world_scale,
                       "hand": args.hand, "metacarpal_mm": round(spec.thumb.metacarpal_length_m * 1000, 2),
                       "pinch": pinch,

@@ -34,6 +34,7 @@ SIDES = ("middle.side", "ring.side")
 TICK_S = 0.5  # the ramp's set-points, as a slow operator's: the plant settles within each
 # Issue 14, item 5 (a): 90° ± 10° counter-clockwise, tilted under 10°, the centre moved under 1 cm, held.
 TURN_DEG, TURN_TOLERANCE_DEG, MAX_TILT_DEG, MAX_DRIFT_M = 90.0, 10.0, 10.0, 0.01
+LET_GO_MARGIN = -100.0  # below any held cube's: at worst 270° from the turn (−26), tilted 180° (−17)
 
 
 @dataclass(frozen=True)
@@ -77,9 +78,10 @@ class SpinOutcome:
 
     @property
     def margin(self) -> float:
-        """How far inside item 5 (a) the cube ended, in units of each limit (negative: outside)."""
+        """How far inside item 5 (a) the cube ended, in units of each limit (negative: outside). A cube let go
+        ranks below every held one (session 17 gave it −1, above a held cube turned 63° of 90°: 1 − 27/10)."""
         if self.end is None or not self.end.held:
-            return -1.0
+            return LET_GO_MARGIN
         return min(1.0 - abs(self.end.yaw_deg - TURN_DEG) / TURN_TOLERANCE_DEG,
                    1.0 - self.end.tilt_deg / MAX_TILT_DEG, 1.0 - self.drift_m / MAX_DRIFT_M)
 
@@ -159,15 +161,17 @@ GRID_SPIN = SpinPath(middle_side=0.85, ring_side=0.45, swing=0.24, ramp_s=14.0) 
 # steps about the best of them.
 ROBUST_WIDTHS_M = (0.044, 0.045, 0.046)
 RANDOM_SEED, RANDOM_PATHS = 0, 60
+SWING_RANGE = (0.16, 0.3)  # the swing's change in the random paths (wider cubes need more: `--swing`)
 LOCAL_SEED, LOCAL_PATHS = 1, 40
 LOCAL_STEP = (0.06, 0.06, 0.015, 0.04, 0.03, 0.03)  # of middle_side, ring_side, swing, roll, flex, tip
 
 
-def random_paths(seed: int = RANDOM_SEED, n: int = RANDOM_PATHS) -> list[SpinPath]:
+def random_paths(seed: int = RANDOM_SEED, n: int = RANDOM_PATHS,
+                 swing_range: tuple[float, float] = SWING_RANGE) -> list[SpinPath]:
     rng = np.random.default_rng(seed)
     paths = []
     for _ in range(n):
-        middle, ring, swing = rng.uniform(0.4, 1.0), rng.uniform(0.3, 0.8), rng.uniform(0.16, 0.3)
+        middle, ring, swing = rng.uniform(0.4, 1.0), rng.uniform(0.3, 0.8), rng.uniform(*swing_range)
         roll = rng.choice([0.0, 0.0, rng.uniform(0.0, 0.3)])  # a third of the paths roll the thumb
         flex, tip, ramp = rng.uniform(-0.15, 0.1), rng.uniform(-0.1, 0.2), rng.choice([8.0, 14.0, 20.0])
         paths.append(SpinPath(round(float(middle), 2), round(float(ring), 2), round(float(swing), 3),
@@ -175,12 +179,13 @@ def random_paths(seed: int = RANDOM_SEED, n: int = RANDOM_PATHS) -> list[SpinPat
     return paths
 
 
-def local_paths(around: SpinPath, seed: int = LOCAL_SEED, n: int = LOCAL_PATHS) -> list[SpinPath]:
+def local_paths(around: SpinPath, seed: int = LOCAL_SEED, n: int = LOCAL_PATHS,
+                step: tuple[float, ...] = LOCAL_STEP) -> list[SpinPath]:
     rng = np.random.default_rng(seed)
     base = np.array([around.middle_side, around.ring_side, around.swing, around.roll, around.flex, around.tip])
     paths = []
     for _ in range(n):
-        v = base + rng.normal(0.0, 1.0, 7)[:6] * np.array(LOCAL_STEP)  # the seventh draw was the ramp's, unused
+        v = base + rng.normal(0.0, 1.0, 7)[:6] * np.array(step)  # the seventh draw was the ramp's, unused
         ramp = float(rng.choice([6.0, 8.0, 10.0]))
         v[3] = max(0.0, v[3])
         paths.append(SpinPath(*(round(float(x), 3) for x in v), ramp_s=ramp))
@@ -195,3 +200,35 @@ def worst_of(outcomes: list[SpinOutcome]) -> SpinOutcome:
 # Found by `python scripts/spin_side_bend.py` (session 17): the best of 60 random paths and 40 steps about the best
 # of them, by its worst of 4.4, 4.5 and 4.6 cm; it turns every cube from 4.2 to 4.6 cm (docs/experiments.md).
 V4_SPIN = SpinPath(middle_side=0.41, ring_side=0.59, swing=0.309, roll=0.157, flex=-0.135, tip=0.119, ramp_s=8.0)
+
+
+# The third search (`--search width`, session 18): one path per width, for item 5 (d). V4_SPIN's ranges were chosen
+# at 4.5 cm; a wider cube needs more swing (its pads travel further round it) and both side chambers over more of
+# their range. Random paths over these ranges, then larger random steps about the best of them, judged at that
+# width alone.
+WIDTH_SEED, WIDTH_PATHS, WIDTH_LOCAL_PATHS = 2, 80, 60
+WIDTH_LOCAL_STEPS = ((0.08, 0.08, 0.05, 0.05, 0.04, 0.05),  # two rounds, each about the best so far
+                     (0.04, 0.04, 0.025, 0.025, 0.02, 0.025))
+
+
+def width_swing_range(width_m: float) -> tuple[float, float]:
+    """The swing's change to search at `width_m`: up to +0.3 at 4.5 cm and below, 0.3 more per centimetre above."""
+    return 0.1, float(np.clip(0.3 + 30.0 * (width_m - 0.045), 0.3, 0.8))
+
+
+def width_paths(width_m: float, seed: int = WIDTH_SEED, n: int = WIDTH_PATHS) -> list[SpinPath]:
+    rng = np.random.default_rng(seed)
+    paths = []
+    for _ in range(n):
+        middle, ring, swing = rng.uniform(0.2, 1.0), rng.uniform(0.2, 1.0), rng.uniform(*width_swing_range(width_m))
+        roll = rng.choice([0.0, rng.uniform(0.0, 0.4)])  # half of the paths roll the thumb
+        flex, tip, ramp = rng.uniform(-0.25, 0.15), rng.uniform(-0.15, 0.3), rng.choice([8.0, 14.0])
+        paths.append(SpinPath(round(float(middle), 2), round(float(ring), 2), round(float(swing), 3),
+                              round(float(roll), 2), round(float(flex), 2), round(float(tip), 2), ramp_s=float(ramp)))
+    return paths
+
+
+# Found by `python scripts/spin_side_bend.py --search width --widths 0.04` (session 18): a path of its own turns the
+# 4.0 cm cube, where V4_SPIN tilts it 20.5° (docs/experiments.md). Each kept path, by the width it was found at.
+V4_SPIN_40 = SpinPath(middle_side=0.449, ring_side=0.282, swing=0.291, roll=0.042, flex=0.079, tip=-0.119, ramp_s=8.0)
+SPIN_BY_WIDTH: dict[float, SpinPath] = {0.040: V4_SPIN_40, 0.045: V4_SPIN}

@@ -1,18 +1,23 @@
 """Item 5 (a) on hand v4: search and replay the open-loop 90° turn of the pinched cube (`hand.spin`).
 
-    python scripts/spin_side_bend.py [--workers 2] [--widths 0.06]   # the robust search; its best last (8 min)
+    python scripts/spin_side_bend.py [--workers 2] [--widths 0.06] [--swing 0.16 0.6]   # the robust search (8 min)
     python scripts/spin_side_bend.py --search grid                   # the first search, at 4.5 cm only (3 min)
-    python scripts/spin_side_bend.py --replay [--widths 0.042 0.045 0.047] [--inclinations 0 30] [--grid]
+    python scripts/spin_side_bend.py --search width --widths 0.05 0.06   # a path for each width (item 5 (d))
+    python scripts/spin_side_bend.py --replay [--widths 0.042 0.045 0.047] [--inclinations 0 30] [--grid | --per-width]
     python scripts/spin_side_bend.py --compare sequences/cube_reconfiguration.yaml
 
 The robust search judges each path by its worst of `hand.spin.ROBUST_WIDTHS_M`: `hand.spin.random_paths()`, then
 `hand.spin.local_paths()` about the best of them. The grid search judges `hand.spin.candidates()` and
-`hand.spin.refinements()` about the best of those at 4.5 cm. Each prints one JSON line per path (judged by the cube
-a `hold_s` after the ramp with the actuation held), then the best as its last line. `--replay` runs the kept
-path `hand.spin.V4_SPIN` (`--grid`: `hand.spin.GRID_SPIN`, also for `--compare`) at each width and inclination.
-`--compare` asks whether a spin funnel could learn that path from the sequence's spin demonstration (on v4): it
-records the demonstration, then runs the path from the same grasp, and prints how each sensor's Δs changed in
-both (normalised), then one JSON line.
+`hand.spin.refinements()` about the best of those at 4.5 cm. The width search finds a path for each width on its
+own: `hand.spin.width_paths()` (their swing's range grows with the width), then two rounds of steps about the best
+so far (`hand.spin.WIDTH_LOCAL_STEPS`); it prints one summary line per width, and all of them last. Each search
+prints one JSON line per path (judged by the cube a `hold_s` after the ramp with the actuation held), then the best.
+
+`--replay` runs the kept path `hand.spin.V4_SPIN` (`--grid`: `hand.spin.GRID_SPIN`, also for `--compare`) at each
+width and inclination; `--per-width`: each path of `hand.spin.SPIN_BY_WIDTH` at its own width. `--compare` asks
+whether a spin funnel could learn that path from the sequence's spin demonstration (on v4): it records the
+demonstration, then runs the path from the same grasp, and prints how each sensor's Δs changed in both
+(normalised), then one JSON line.
 """
 
 from __future__ import annotations
@@ -24,7 +29,12 @@ from concurrent.futures import ProcessPoolExecutor
 from hand.spin import (
     GRID_SPIN,
     ROBUST_WIDTHS_M,
+    SPIN_BY_WIDTH,
+    SWING_RANGE,
     V4_SPIN,
+    WIDTH_LOCAL_PATHS,
+    WIDTH_LOCAL_STEPS,
+    WIDTH_SEED,
     SpinOutcome,
     SpinPath,
     best,
@@ -34,6 +44,7 @@ from hand.spin import (
     refinements,
     replay_spin,
     run_path,
+    width_paths,
     worst_of,
 )
 
@@ -58,8 +69,9 @@ def _robust_row(outcomes: list[SpinOutcome]) -> dict[str, object]:
             "at": {f"{o.width_m:g}": o.as_dict().get("end") for o in outcomes}}
 
 
-def robust_search(pool: ProcessPoolExecutor, widths: tuple[float, ...] = ROBUST_WIDTHS_M) -> None:
-    judged = list(pool.map(_robust, [(p, widths) for p in random_paths()]))
+def robust_search(pool: ProcessPoolExecutor, widths: tuple[float, ...] = ROBUST_WIDTHS_M,
+                  swing_range: tuple[float, float] = SWING_RANGE) -> None:
+    judged = list(pool.map(_robust, [(p, widths) for p in random_paths(swing_range=swing_range)]))
     first = worst_of(max(judged, key=lambda os: worst_of(os).margin)).path
     judged += list(pool.map(_robust, [(p, widths) for p in local_paths(first)]))
     for outcomes in judged:
@@ -67,6 +79,22 @@ def robust_search(pool: ProcessPoolExecutor, widths: tuple[float, ...] = ROBUST_
     found = max(judged, key=lambda os: worst_of(os).margin)
     turned = sum(worst_of(os).turned for os in judged)
     print(json.dumps({"best": _robust_row(found), "turned_at_every_width": turned, "paths": len(judged)}))
+
+
+def width_search(pool: ProcessPoolExecutor, widths: tuple[float, ...]) -> None:
+    """Item 5 (d): a path of its own for each width, judged there alone (`hand.spin.width_paths`, then steps)."""
+    summary = {}
+    for width in widths:
+        outcomes = [os[0] for os in pool.map(_robust, [(p, (width,)) for p in width_paths(width)])]
+        for k, step in enumerate(WIDTH_LOCAL_STEPS):
+            steps = local_paths(best(outcomes).path, WIDTH_SEED + k, WIDTH_LOCAL_PATHS, step)
+            outcomes += [os[0] for os in pool.map(_robust, [(p, (width,)) for p in steps])]
+        for outcome in outcomes:
+            print(json.dumps(outcome.as_dict()))
+        found = best(outcomes)
+        summary[f"{width:g}"] = {"best": found.as_dict(), "turned": sum(o.turned for o in outcomes)}
+        print(json.dumps({"width_m": width, **summary[f"{width:g}"], "paths": len(outcomes)}), flush=True)
+    print(json.dumps({"per_width": summary}))
 
 
 def compare(sequence_file: str, path: SpinPath, skill: str = "spin") -> None:
@@ -105,7 +133,11 @@ def main() -> None:
                         "(default hand.spin.ROBUST_WIDTHS_M): cube widths, m")
     parser.add_argument("--inclinations", type=float, nargs="+", default=[0.0], help="--replay: palm, degrees")
     parser.add_argument("--compare", metavar="SEQUENCE", help="the sequence's spin demonstration against the path")
-    parser.add_argument("--search", choices=["robust", "grid"], default="robust")
+    parser.add_argument("--search", choices=["robust", "grid", "width"], default="robust")
+    parser.add_argument("--swing", type=float, nargs=2, default=SWING_RANGE, metavar=("LO", "HI"),
+                        help="the robust search: the range of the swing's change in its random paths")
+    parser.add_argument("--per-width", action="store_true",
+                        help="--replay: each path of hand.spin.SPIN_BY_WIDTH at its own width")
     parser.add_argument("--grid", action="store_true", help="--replay, --compare: the grid search's path instead")
     args = parser.parse_args()
     if args.compare:
@@ -115,11 +147,16 @@ def main() -> None:
         if args.replay:
             path = GRID_SPIN if args.grid else V4_SPIN
             cases = [(path, w, i) for w in (args.widths or [0.045]) for i in args.inclinations]
+            if args.per_width:  # each kept path at the width it was found for
+                cases = [(p, w, i) for w, p in SPIN_BY_WIDTH.items() for i in args.inclinations]
             for (_path, _width, inclination), outcome in zip(cases, pool.map(_replay, cases), strict=True):
                 print(json.dumps({**outcome.as_dict(), "inclination_deg": inclination}))
             return
+        if args.search == "width":
+            width_search(pool, tuple(args.widths or [0.045]))
+            return
         if args.search == "robust":
-            robust_search(pool, tuple(args.widths) if args.widths else ROBUST_WIDTHS_M)
+            robust_search(pool, tuple(args.widths) if args.widths else ROBUST_WIDTHS_M, tuple(args.swing))
             return
         outcomes = list(pool.map(_search, candidates()))
         outcomes += list(pool.map(_search, refinements(best(outcomes).path)))
