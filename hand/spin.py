@@ -20,7 +20,7 @@ These paths are not the spin skill: they show that the plant can do what the spi
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
@@ -32,6 +32,7 @@ from hand.spec import HandSpec
 SWING, ROLL, FLEX, TIP = "thumb.scaffold.2", "thumb.scaffold.3", "thumb.scaffold.1", "thumb.tip"
 SIDES = ("middle.side", "ring.side")
 TICK_S = 0.5  # the ramp's set-points, as a slow operator's: the plant settles within each
+EASE_S = 2.0  # how long a path's ease back takes (`SpinPath.ease`)
 # Issue 14, item 5 (a): 90° ± 10° counter-clockwise, tilted under 10°, the centre moved under 1 cm, held.
 TURN_DEG, TURN_TOLERANCE_DEG, MAX_TILT_DEG, MAX_DRIFT_M = 90.0, 10.0, 10.0, 0.01
 LET_GO_MARGIN = -100.0  # below any held cube's: at worst 270° from the turn (−26), tilted 180° (−17)
@@ -50,6 +51,9 @@ class SpinPath:
     tip: float = 0.0
     ramp_s: float = 10.0
     hold_s: float = 2.0
+    # Then, if > 0, ease this fraction of the way back to the grasp over `EASE_S` and hold `hold_s` again: a cube
+    # that snapped past the turn settles onto its new faces in the pinch (session 18: the 2.8 cm cube).
+    ease: float = 0.0
 
     def target(self, actuators: tuple[str, ...], grasp: np.ndarray, hand: str) -> np.ndarray:
         """The actuation the ramp ends at, from the grasp."""
@@ -95,15 +99,24 @@ class SpinOutcome:
                 **({"end": self.end.as_dict()} if self.end else {"fault": self.fault})}
 
 
+def _ramp(plant: Plant, start: np.ndarray, end: np.ndarray, seconds: float) -> None:
+    ticks = max(1, round(seconds / TICK_S))
+    for k in range(1, ticks + 1):
+        plant.command(start + (end - start) * k / ticks)
+        plant.advance(TICK_S)
+
+
 def run_path(plant: Plant, path: SpinPath, hand: str = "v4") -> None:
-    """Ramp the plant from its present actuation (the grasp) to the path's end in `TICK_S` steps, then hold."""
+    """Ramp the plant from its present actuation (the grasp) to the path's end in `TICK_S` steps, then hold; then
+    ease it part of the way back and hold again, if the path says so."""
     held = plant.actuation()
     target = path.target(tuple(plant.actuators), held, hand)
-    ticks = max(1, round(path.ramp_s / TICK_S))
-    for k in range(1, ticks + 1):
-        plant.command(held + (target - held) * k / ticks)
-        plant.advance(TICK_S)
+    _ramp(plant, held, target, path.ramp_s)
     plant.advance(path.hold_s)
+    if path.ease > 0.0:
+        reached = plant.actuation()  # the target as the valves took it (within 0..1)
+        _ramp(plant, reached, reached + (held - reached) * path.ease, EASE_S)
+        plant.advance(path.hold_s)
 
 
 def replay_spin(path: SpinPath, width_m: float = 0.045, hand: str = "v4",
@@ -229,6 +242,25 @@ def width_paths(width_m: float, seed: int = WIDTH_SEED, n: int = WIDTH_PATHS) ->
 
 
 # Found by `python scripts/spin_side_bend.py --search width --widths 0.04` (session 18): a path of its own turns the
-# 4.0 cm cube, where V4_SPIN tilts it 20.5° (docs/experiments.md). Each kept path, by the width it was found at.
+# 4.0 cm cube, where V4_SPIN tilts it 20.5° (docs/experiments.md).
 V4_SPIN_40 = SpinPath(middle_side=0.449, ring_side=0.282, swing=0.291, roll=0.042, flex=0.079, tip=-0.119, ramp_s=8.0)
-SPIN_BY_WIDTH: dict[float, SpinPath] = {0.040: V4_SPIN_40, 0.045: V4_SPIN}
+# The same search at 2.8 cm: the ramp turns the cube past the turn (+102.1°), and easing half of the way back
+# settles it at +95.7°, tilted 3.0°, 5.2 mm away, still pinched by the thumb and the ring pad (docs/experiments.md).
+V4_SPIN_28 = SpinPath(middle_side=0.241, ring_side=0.125, swing=0.205, roll=0.0, flex=-0.141, tip=-0.049, ramp_s=8.0,
+                      ease=0.5)
+# Each kept path, by the width it was found at (`scripts/spin_side_bend.py --replay --per-width`).
+SPIN_BY_WIDTH: dict[float, SpinPath] = {0.028: V4_SPIN_28, 0.040: V4_SPIN_40, 0.045: V4_SPIN}
+
+# The width search's last stage (session 18): a cube that snapped past the turn may settle onto its new faces when the
+# pinch eases back. Each held, flat, near path that turned the cube past the tolerance is tried with these eases.
+EASES = (0.1, 0.2, 0.35, 0.5)
+
+
+def overshoots(outcomes: list[SpinOutcome]) -> list[SpinPath]:
+    """The paths that left the cube held, flat and near, but turned past 90° + the tolerance: in the order given."""
+    return [o.path for o in outcomes if o.end is not None and o.end.held and o.end.tilt_deg < MAX_TILT_DEG
+            and o.drift_m < MAX_DRIFT_M and o.end.yaw_deg > TURN_DEG + TURN_TOLERANCE_DEG]
+
+
+def eased(paths: list[SpinPath]) -> list[SpinPath]:
+    return [replace(p, ease=e) for p in paths for e in EASES]

@@ -10,7 +10,8 @@ The robust search judges each path by its worst of `hand.spin.ROBUST_WIDTHS_M`: 
 `hand.spin.local_paths()` about the best of them. The grid search judges `hand.spin.candidates()` and
 `hand.spin.refinements()` about the best of those at 4.5 cm. The width search finds a path for each width on its
 own: `hand.spin.width_paths()` (their swing's range grows with the width), then two rounds of steps about the best
-so far (`hand.spin.WIDTH_LOCAL_STEPS`); it prints one summary line per width, and all of them last. Each search
+so far (`hand.spin.WIDTH_LOCAL_STEPS`), then each path that turned the cube too far eased back (`hand.spin.EASES`,
+`SpinPath.ease`); it prints one summary line per width, and all of them last. Each search
 prints one JSON line per path (judged by the cube a `hold_s` after the ramp with the actuation held), then the best.
 
 `--replay` runs the kept path `hand.spin.V4_SPIN` (`--grid`: `hand.spin.GRID_SPIN`, also for `--compare`) at each
@@ -39,7 +40,9 @@ from hand.spin import (
     SpinPath,
     best,
     candidates,
+    eased,
     local_paths,
+    overshoots,
     random_paths,
     refinements,
     replay_spin,
@@ -89,6 +92,7 @@ def width_search(pool: ProcessPoolExecutor, widths: tuple[float, ...]) -> None:
         for k, step in enumerate(WIDTH_LOCAL_STEPS):
             steps = local_paths(best(outcomes).path, WIDTH_SEED + k, WIDTH_LOCAL_PATHS, step)
             outcomes += [os[0] for os in pool.map(_robust, [(p, (width,)) for p in steps])]
+        outcomes += [os[0] for os in pool.map(_robust, [(p, (width,)) for p in eased(overshoots(outcomes))])]
         for outcome in outcomes:
             print(json.dumps(outcome.as_dict()))
         found = best(outcomes)

@@ -95,3 +95,17 @@ def test_the_40_mm_cube_that_the_45_mm_path_tips_is_turned_by_a_path_of_its_own(
     assert borrowed.end is not None and borrowed.end.tilt_deg > 10.0 and not borrowed.turned, borrowed.as_dict()
     assert own.end is not None and own.turned, own.as_dict()
     assert 80.0 <= own.end.yaw_deg <= 100.0 and own.end.tilt_deg < 10.0 and own.drift_m < 0.01 and own.end.held
+
+
+def test_the_28_mm_cube_snaps_past_the_turn_and_settles_at_90_degrees_when_the_pinch_eases_back():
+    """Item 5 (d) at the paper's narrowest cube: the ramp alone overshoots; easing back lets it settle on new faces."""
+    from dataclasses import replace
+
+    from hand.spin import SPIN_BY_WIDTH, replay_spin
+
+    path = SPIN_BY_WIDTH[0.028]
+    ramp_only, eased = replay_spin(replace(path, ease=0.0), 0.028), replay_spin(path, 0.028)
+    assert ramp_only.end is not None and ramp_only.end.yaw_deg > 100.0, ramp_only.as_dict()
+    assert eased.end is not None and eased.turned, eased.as_dict()
+    assert 80.0 <= eased.end.yaw_deg <= 100.0 and eased.end.tilt_deg < 10.0 and eased.drift_m < 0.01
+    assert eased.end.held and {"thumb", "ring"} <= set(eased.end.contacts_n)
