@@ -13,7 +13,9 @@ fingers are soft. The cube is judged `hold_s` after the ramp with the actuation 
 kept by the pads that made it. Ramped back to the grasp's actuation the cube turns back with them (from +83.4°
 to +2.5° at 4.5 cm): the pads never slip.
 
-`random_paths` and `local_paths` are the deterministic searches that chose `V4_SPIN` (`candidates` and
+`width_paths` and `eased` (session 18) found a path of its own for other widths (`SPIN_BY_WIDTH`: 4.0 cm, and
+2.8 cm eased back after the ramp; none at 3.6 or from 5.0 cm up). `random_paths` and `local_paths` are the
+deterministic searches that chose `V4_SPIN` (`candidates` and
 `refinements` the first one, at one width); `python scripts/spin_side_bend.py` runs them.
 These paths are not the spin skill: they show that the plant can do what the spin funnel must learn.
 """
@@ -217,8 +219,8 @@ V4_SPIN = SpinPath(middle_side=0.41, ring_side=0.59, swing=0.309, roll=0.157, fl
 
 # The third search (`--search width`, session 18): one path per width, for item 5 (d). V4_SPIN's ranges were chosen
 # at 4.5 cm; a wider cube needs more swing (its pads travel further round it) and both side chambers over more of
-# their range. Random paths over these ranges, then larger random steps about the best of them, judged at that
-# width alone.
+# their range. Random paths over these ranges, then two rounds of random steps about the best so far, then the
+# overshoots eased back (`EASES`, below), each judged at that width alone.
 WIDTH_SEED, WIDTH_PATHS, WIDTH_LOCAL_PATHS = 2, 80, 60
 WIDTH_LOCAL_STEPS = ((0.08, 0.08, 0.05, 0.05, 0.04, 0.05),  # two rounds, each about the best so far
                      (0.04, 0.04, 0.025, 0.025, 0.02, 0.025))
