@@ -243,16 +243,6 @@ def width_paths(width_m: float, seed: int = WIDTH_SEED, n: int = WIDTH_PATHS) ->
     return paths
 
 
-# Found by `python scripts/spin_side_bend.py --search width --widths 0.04` (session 18): a path of its own turns the
-# 4.0 cm cube, where V4_SPIN tilts it 20.5° (docs/experiments.md).
-V4_SPIN_40 = SpinPath(middle_side=0.449, ring_side=0.282, swing=0.291, roll=0.042, flex=0.079, tip=-0.119, ramp_s=8.0)
-# The same search at 2.8 cm: the ramp turns the cube past the turn (+102.1°), and easing half of the way back
-# settles it at +95.7°, tilted 3.0°, 5.2 mm away, still pinched by the thumb and the ring pad (docs/experiments.md).
-V4_SPIN_28 = SpinPath(middle_side=0.241, ring_side=0.125, swing=0.205, roll=0.0, flex=-0.141, tip=-0.049, ramp_s=8.0,
-                      ease=0.5)
-# Each kept path, by the width it was found at (`scripts/spin_side_bend.py --replay --per-width`).
-SPIN_BY_WIDTH: dict[float, SpinPath] = {0.028: V4_SPIN_28, 0.040: V4_SPIN_40, 0.045: V4_SPIN}
-
 # The width search's last stage (session 18): a cube that snapped past the turn may settle onto its new faces when the
 # pinch eases back. Each held, flat, near path that turned the cube past the tolerance is tried with these eases.
 EASES = (0.1, 0.2, 0.35, 0.5)
@@ -266,3 +256,14 @@ def overshoots(outcomes: list[SpinOutcome]) -> list[SpinPath]:
 
 def eased(paths: list[SpinPath]) -> list[SpinPath]:
     return [replace(p, ease=e) for p in paths for e in EASES]
+
+
+# Found by `python scripts/spin_side_bend.py --search width --widths 0.04` (session 18): a path of its own turns the
+# 4.0 cm cube, where V4_SPIN tilts it 20.5° (docs/experiments.md).
+V4_SPIN_40 = SpinPath(middle_side=0.449, ring_side=0.282, swing=0.291, roll=0.042, flex=0.079, tip=-0.119, ramp_s=8.0)
+# The same search at 2.8 cm: the ramp turns the cube past the turn (+102.1°), and easing half of the way back
+# settles it at +95.7°, tilted 3.0°, 5.2 mm away, still pinched by the thumb and the ring pad (docs/experiments.md).
+V4_SPIN_28 = SpinPath(middle_side=0.241, ring_side=0.125, swing=0.205, roll=0.0, flex=-0.141, tip=-0.049, ramp_s=8.0,
+                      ease=0.5)
+# Each kept path, by the width it was found at (`scripts/spin_side_bend.py --replay --per-width`).
+SPIN_BY_WIDTH: dict[float, SpinPath] = {0.028: V4_SPIN_28, 0.040: V4_SPIN_40, 0.045: V4_SPIN}

@@ -84,15 +84,19 @@ def robust_search(pool: ProcessPoolExecutor, widths: tuple[float, ...] = ROBUST_
     print(json.dumps({"best": _robust_row(found), "turned_at_every_width": turned, "paths": len(judged)}))
 
 
+def _at_width(pool: ProcessPoolExecutor, paths: list[SpinPath], width: float) -> list[SpinOutcome]:
+    return list(pool.map(_replay, [(p, width, 0.0) for p in paths]))
+
+
 def width_search(pool: ProcessPoolExecutor, widths: tuple[float, ...]) -> None:
     """Item 5 (d): a path of its own for each width, judged there alone (`hand.spin.width_paths`, then steps)."""
     summary = {}
     for width in widths:
-        outcomes = [os[0] for os in pool.map(_robust, [(p, (width,)) for p in width_paths(width)])]
+        outcomes = _at_width(pool, width_paths(width), width)
         for k, step in enumerate(WIDTH_LOCAL_STEPS):
             steps = local_paths(best(outcomes).path, WIDTH_SEED + k, WIDTH_LOCAL_PATHS, step)
-            outcomes += [os[0] for os in pool.map(_robust, [(p, (width,)) for p in steps])]
-        outcomes += [os[0] for os in pool.map(_robust, [(p, (width,)) for p in eased(overshoots(outcomes))])]
+            outcomes += _at_width(pool, steps, width)
+        outcomes += _at_width(pool, eased(overshoots(outcomes)), width)
         for outcome in outcomes:
             print(json.dumps(outcome.as_dict()))
         found = best(outcomes)
