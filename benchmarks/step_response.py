@@ -14,6 +14,7 @@ control period, and whether the change ever went the wrong way first (a sign rev
         [--world-scale 20]   (the same hand in a world 20 times larger, as SoMo runs Bullet)
         [--hand v3]   (another hand of hand.spec.HANDS, in its own pinch)
         [--hand v4 --side-fill 0.3]   (v4's side chambers on slower valves of their own)
+        [--hand v4 --side-area 0.9e-4 1.3e-4]   (v4's side chambers with other areas: one for both, or middle and ring)
         [--metacarpal-mm 36 --pinch thumb.scaffold.1=0.35 thumb.tip=0.2]   (another thumb, another clamp)
         [--trace ACTUATOR SENSOR]...   (instead of the table: how that sensor moves, every 10 ms)
 """
@@ -119,6 +120,8 @@ def main() -> None:
     parser.add_argument("--angular-damping", type=float, help="links' angular damping, 1/s (default: the hand's)")
     parser.add_argument("--valve", type=float, help="full fill time, s (default: the hand's)")
     parser.add_argument("--side-fill", type=float, default=None, help="hand v4: the side chambers' full fill time, s")
+    parser.add_argument("--side-area", type=float, nargs="+", default=None,
+                        help="hand v4: the side chambers' area, m² (one for both, or one each: middle, ring)")
     parser.add_argument("--twist-stiffness", type=float,
                         help="every finger's and the thumb tip's twist knots, N·m/rad (default: the hand's)")
     parser.add_argument("--twist-decay", type=float, help="the twist knots' velocity decay, 1/s (default: the hand's)")
@@ -145,6 +148,10 @@ def main() -> None:
         hand = hand.with_thumb(metacarpal_length_m=args.metacarpal_mm / 1000)
     if args.side_fill is not None:  # hand v4: the side chambers' own valves
         hand = replace(hand, side_bends=tuple(replace(s, full_fill_time_s=args.side_fill) for s in hand.side_bends))
+    if args.side_area is not None:  # hand v4: weaker (or stronger) side chambers
+        areas = args.side_area * len(hand.side_bends) if len(args.side_area) == 1 else args.side_area
+        sides = tuple(replace(s, area_m2=a) for s, a in zip(hand.side_bends, areas, strict=True))
+        hand = replace(hand, side_bends=sides)
     pinch = {name: float(value) for name, value in (kv.split("=", 1) for kv in args.pinch)}
     integration, pneumatics = hand.integration, hand.pneumatics
 
@@ -195,6 +202,7 @@ def main() -> None:
                       "valve_full_fill_s": spec.pneumatics.full_fill_time_s,
                       "twist_stiffness": spec.fingers[0].twist_stiffness_nm_per_rad,
                       "twist_decay": spec.integration.velocity_decay_twist_per_s,
+                      "side_areas_m2": [side.area_m2 for side in spec.side_bends],
                       "valve_ramp_s": args.valve_ramp, "world_scale": args.world_scale,
                       "hand": args.hand, "metacarpal_mm": round(spec.thumb.metacarpal_length_m * 1000, 2),
                       "pinch": pinch,

@@ -130,8 +130,9 @@ class SideBendSpec:
     joints. The RH3 has none; the anchor's fingers (SoMoGym's in-hand task, after Teeple et al.) bend in both
     planes. Hand v4 (docs/hand.md) puts one on the middle and the ring finger, which oppose the thumb in the
     pinch: with the thumb's swing pushing the near face one way and these pads the far face the other, the
-    pinched cube gets the couple a spin needs (docs/experiments.md, "Spin"). At the largest air mass it
-    applies 250 kPa · 1.75 cm² · 8 mm = 0.35 N·m at each knot, twice a bend chamber's 0.18 N·m.
+    pinched cube gets the couple a spin needs (docs/experiments.md, "Spin"). At the largest air mass the default
+    chamber applies 250 kPa · 1.75 cm² · 8 mm = 0.35 N·m at each knot, twice a bend chamber's 0.18 N·m; v4's
+    are smaller since session 19 (`HAND_V4`), because the default's 0.2 steps jolt the pinched cube.
     """
 
     name: str  # actuator name, e.g. "middle.side"
@@ -302,7 +303,11 @@ HAND_V3 = HAND_V2_3.with_thumb(metacarpal_length_m=0.036)
 # Hand v4 (docs/hand.md, "Hand v4"): v3 with a sideways chamber on the middle and the ring finger, the
 # finger-side actuator that the spin needs (docs/experiments.md, "Spin"). Not the default: every figure of
 # the shift and the sliding is v3's, and a v4 sequence needs its own calibration.
-HAND_V4 = replace(HAND_V3, side_bends=(SideBendSpec("middle.side", "middle"), SideBendSpec("ring.side", "ring")))
+# Session 19: the side chambers of 0.9 and 1.3 cm² rather than 1.75 (docs/hand.md, "Hand v4"): with 1.75 two of their
+# 0.2 steps jolt the pinched cube so that another finger's twist first moves the wrong way; with these none does, and
+# the turn is found again.
+HAND_V4 = replace(HAND_V3, side_bends=(SideBendSpec("middle.side", "middle", area_m2=0.9e-4),
+                                       SideBendSpec("ring.side", "ring", area_m2=1.3e-4)))
 HANDS: dict[str, HandSpec] = {"v2.3": HAND_V2_3, "v3": HAND_V3, "v4": HAND_V4}
 DEFAULT_HAND_NAME = "v3"
 DEFAULT_HAND = HANDS[DEFAULT_HAND_NAME]

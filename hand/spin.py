@@ -14,9 +14,9 @@ kept by the pads that made it. Ramped back to the grasp's actuation the cube tur
 to +2.5° at 4.5 cm): the pads never slip.
 
 `width_paths` and `eased` (session 18) found a path of its own for other widths (`SPIN_BY_WIDTH`: 4.0 cm, and
-2.8 cm eased back after the ramp; none at 3.6 or from 5.0 cm up). `random_paths` and `local_paths` are the
-deterministic searches that chose `V4_SPIN` (`candidates` and
-`refinements` the first one, at one width); `python scripts/spin_side_bend.py` runs them.
+2.8 cm eased back after the ramp; none at 3.6 or from 5.0 cm up). `width_paths` and `local_paths`, judged by the
+worst of three widths, are the deterministic search that chose `V4_SPIN` (`candidates` and `refinements` the
+first one, at one width); `python scripts/spin_side_bend.py` runs them.
 These paths are not the spin skill: they show that the plant can do what the spin funnel must learn.
 """
 
@@ -172,30 +172,17 @@ def best(outcomes: list[SpinOutcome]) -> SpinOutcome:
 GRID_SPIN = SpinPath(middle_side=0.85, ring_side=0.45, swing=0.24, ramp_s=14.0)  # the grid search's best
 
 # The second search (`--search robust`, the default): the thumb's roll, flex and tip as well, each path judged by
-# its worst of three widths, so that the turn it finds is not a single width's. Random paths first, then random
-# steps about the best of them.
+# its worst of three widths, so that the turn it finds is not a single width's. Since session 19 (v4's side chambers
+# of 0.9 and 1.3 cm², which need more of their range than 1.75 did): the third search's random paths at 4.5 cm
+# (`width_paths`, below), then two rounds of random steps, each about the best so far.
 ROBUST_WIDTHS_M = (0.044, 0.045, 0.046)
-RANDOM_SEED, RANDOM_PATHS = 0, 60
-SWING_RANGE = (0.16, 0.3)  # the swing's change in the random paths (wider cubes need more: `--swing`)
-LOCAL_SEED, LOCAL_PATHS = 1, 40
-LOCAL_STEP = (0.06, 0.06, 0.015, 0.04, 0.03, 0.03)  # of middle_side, ring_side, swing, roll, flex, tip
+ROBUST_LOCAL_SEED, ROBUST_LOCAL_PATHS = 40, 40
+ROBUST_LOCAL_STEPS = ((0.08, 0.08, 0.03, 0.04, 0.03, 0.04),  # of middle_side, ring_side, swing, roll, flex, tip
+                      (0.04, 0.04, 0.015, 0.02, 0.02, 0.02))
 
 
-def random_paths(seed: int = RANDOM_SEED, n: int = RANDOM_PATHS,
-                 swing_range: tuple[float, float] = SWING_RANGE) -> list[SpinPath]:
-    rng = np.random.default_rng(seed)
-    paths = []
-    for _ in range(n):
-        middle, ring, swing = rng.uniform(0.4, 1.0), rng.uniform(0.3, 0.8), rng.uniform(*swing_range)
-        roll = rng.choice([0.0, 0.0, rng.uniform(0.0, 0.3)])  # a third of the paths roll the thumb
-        flex, tip, ramp = rng.uniform(-0.15, 0.1), rng.uniform(-0.1, 0.2), rng.choice([8.0, 14.0, 20.0])
-        paths.append(SpinPath(round(float(middle), 2), round(float(ring), 2), round(float(swing), 3),
-                              round(float(roll), 2), round(float(flex), 2), round(float(tip), 2), ramp_s=float(ramp)))
-    return paths
-
-
-def local_paths(around: SpinPath, seed: int = LOCAL_SEED, n: int = LOCAL_PATHS,
-                step: tuple[float, ...] = LOCAL_STEP) -> list[SpinPath]:
+def local_paths(around: SpinPath, seed: int, n: int, step: tuple[float, ...]) -> list[SpinPath]:
+    """`n` random steps about `around`: normal, with these standard deviations, of its six levels and changes."""
     rng = np.random.default_rng(seed)
     base = np.array([around.middle_side, around.ring_side, around.swing, around.roll, around.flex, around.tip])
     paths = []
@@ -212,9 +199,10 @@ def worst_of(outcomes: list[SpinOutcome]) -> SpinOutcome:
     return min(outcomes, key=lambda o: o.margin)
 
 
-# Found by `python scripts/spin_side_bend.py` (session 17): the best of 60 random paths and 40 steps about the best
-# of them, by its worst of 4.4, 4.5 and 4.6 cm; it turns every cube from 4.2 to 4.6 cm (docs/experiments.md).
-V4_SPIN = SpinPath(middle_side=0.41, ring_side=0.59, swing=0.309, roll=0.157, flex=-0.135, tip=0.119, ramp_s=8.0)
+# Found by `python scripts/spin_side_bend.py` (session 19, on v4's side chambers of 0.9 and 1.3 cm²): the one of 160
+# paths that meets item 5 (a) at each of 4.4, 4.5 and 4.6 cm (docs/experiments.md). Session 17's, on 1.75 cm² chambers,
+# was (0.41, 0.59, +0.309, +0.157, −0.135, +0.119, 8 s).
+V4_SPIN = SpinPath(middle_side=0.679, ring_side=0.831, swing=0.26, roll=0.068, flex=-0.052, tip=0.09, ramp_s=10.0)
 
 
 # The third search (`--search width`, session 18): one path per width, for item 5 (d). V4_SPIN's ranges were chosen
@@ -258,12 +246,15 @@ def eased(paths: list[SpinPath]) -> list[SpinPath]:
     return [replace(p, ease=e) for p in paths for e in EASES]
 
 
-# Found by `python scripts/spin_side_bend.py --search width --widths 0.04` (session 18): a path of its own turns the
-# 4.0 cm cube, where V4_SPIN tilts it 20.5° (docs/experiments.md).
-V4_SPIN_40 = SpinPath(middle_side=0.449, ring_side=0.282, swing=0.291, roll=0.042, flex=0.079, tip=-0.119, ramp_s=8.0)
-# The same search at 2.8 cm: the ramp turns the cube past the turn (+102.1°), and easing half of the way back
-# settles it at +95.7°, tilted 3.0°, 5.2 mm away, still pinched by the thumb and the ring pad (docs/experiments.md).
-V4_SPIN_28 = SpinPath(middle_side=0.241, ring_side=0.125, swing=0.205, roll=0.0, flex=-0.141, tip=-0.049, ramp_s=8.0,
-                      ease=0.5)
+# Found by `python scripts/spin_side_bend.py --search width --widths 0.04` (session 19; 17 of its 200 paths meet item
+# 5 (a)): a path of its own turns the 4.0 cm cube (docs/experiments.md). Session 18's, on 1.75 cm² side chambers, was
+# (0.449, 0.282, +0.291, +0.042, +0.079, −0.119, 8 s).
+V4_SPIN_40 = SpinPath(middle_side=0.981, ring_side=0.394, swing=0.286, roll=0.0, flex=-0.163, tip=0.053, ramp_s=6.0)
+# At 2.8 cm the same search comes no nearer than +94.1°, 12.9 mm away, or, eased back 0.35, +103.2°, 3.5 mm. Two rounds
+# of 29 steps about that one, each eased three ways (session 19, a probe: docs/experiments.md), found this: the ramp
+# snaps the cube past the turn, and easing 0.45 of the way back settles it (session 18's, on 1.75 cm² chambers:
+# (0.241, 0.125, +0.205, 0, −0.141, −0.049, 8 s, eased 0.5)).
+V4_SPIN_28 = SpinPath(middle_side=0.643, ring_side=0.289, swing=0.271, roll=0.0, flex=-0.193, tip=0.083, ramp_s=8.0,
+                      ease=0.45)
 # Each kept path, by the width it was found at (`scripts/spin_side_bend.py --replay --per-width`).
 SPIN_BY_WIDTH: dict[float, SpinPath] = {0.028: V4_SPIN_28, 0.040: V4_SPIN_40, 0.045: V4_SPIN}

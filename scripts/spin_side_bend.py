@@ -1,13 +1,14 @@
 """Item 5 (a) on hand v4: search and replay the open-loop 90° turn of the pinched cube (`hand.spin`).
 
-    python scripts/spin_side_bend.py [--workers 2] [--widths 0.06] [--swing 0.16 0.6]   # the robust search (8 min)
+    python scripts/spin_side_bend.py [--workers 2] [--widths 0.044 0.045 0.046]   # the robust search (17 min)
     python scripts/spin_side_bend.py --search grid                   # the first search, at 4.5 cm only (3 min)
     python scripts/spin_side_bend.py --search width --widths 0.05 0.06   # a path for each width (item 5 (d))
     python scripts/spin_side_bend.py --replay [--widths 0.042 0.045 0.047] [--inclinations 0 30] [--grid | --per-width]
     python scripts/spin_side_bend.py --compare sequences/cube_reconfiguration.yaml
 
-The robust search judges each path by its worst of `hand.spin.ROBUST_WIDTHS_M`: `hand.spin.random_paths()`, then
-`hand.spin.local_paths()` about the best of them. The grid search judges `hand.spin.candidates()` and
+The robust search judges each path by its worst of `hand.spin.ROBUST_WIDTHS_M`: `hand.spin.width_paths()` at the
+middle one, then two rounds of `hand.spin.local_paths()` (`ROBUST_LOCAL_STEPS`), each about the best so far. The
+grid search judges `hand.spin.candidates()` and
 `hand.spin.refinements()` about the best of those at 4.5 cm. The width search finds a path for each width on its
 own: `hand.spin.width_paths()` (their swing's range grows with the width), then two rounds of steps about the best
 so far (`hand.spin.WIDTH_LOCAL_STEPS`), then each path that turned the cube too far eased back (`hand.spin.EASES`,
@@ -29,9 +30,11 @@ from concurrent.futures import ProcessPoolExecutor
 
 from hand.spin import (
     GRID_SPIN,
+    ROBUST_LOCAL_PATHS,
+    ROBUST_LOCAL_SEED,
+    ROBUST_LOCAL_STEPS,
     ROBUST_WIDTHS_M,
     SPIN_BY_WIDTH,
-    SWING_RANGE,
     V4_SPIN,
     WIDTH_LOCAL_PATHS,
     WIDTH_LOCAL_STEPS,
@@ -43,7 +46,6 @@ from hand.spin import (
     eased,
     local_paths,
     overshoots,
-    random_paths,
     refinements,
     replay_spin,
     run_path,
@@ -72,11 +74,12 @@ def _robust_row(outcomes: list[SpinOutcome]) -> dict[str, object]:
             "at": {f"{o.width_m:g}": o.as_dict().get("end") for o in outcomes}}
 
 
-def robust_search(pool: ProcessPoolExecutor, widths: tuple[float, ...] = ROBUST_WIDTHS_M,
-                  swing_range: tuple[float, float] = SWING_RANGE) -> None:
-    judged = list(pool.map(_robust, [(p, widths) for p in random_paths(swing_range=swing_range)]))
-    first = worst_of(max(judged, key=lambda os: worst_of(os).margin)).path
-    judged += list(pool.map(_robust, [(p, widths) for p in local_paths(first)]))
+def robust_search(pool: ProcessPoolExecutor, widths: tuple[float, ...] = ROBUST_WIDTHS_M) -> None:
+    judged = list(pool.map(_robust, [(p, widths) for p in width_paths(sorted(widths)[len(widths) // 2])]))
+    for k, step in enumerate(ROBUST_LOCAL_STEPS):
+        around = worst_of(max(judged, key=lambda os: worst_of(os).margin)).path
+        steps = local_paths(around, ROBUST_LOCAL_SEED + k, ROBUST_LOCAL_PATHS, step)
+        judged += list(pool.map(_robust, [(p, widths) for p in steps]))
     for outcomes in judged:
         print(json.dumps(_robust_row(outcomes)))
     found = max(judged, key=lambda os: worst_of(os).margin)
@@ -142,8 +145,6 @@ def main() -> None:
     parser.add_argument("--inclinations", type=float, nargs="+", default=[0.0], help="--replay: palm, degrees")
     parser.add_argument("--compare", metavar="SEQUENCE", help="the sequence's spin demonstration against the path")
     parser.add_argument("--search", choices=["robust", "grid", "width"], default="robust")
-    parser.add_argument("--swing", type=float, nargs=2, default=SWING_RANGE, metavar=("LO", "HI"),
-                        help="the robust search: the range of the swing's change in its random paths")
     parser.add_argument("--per-width", action="store_true",
                         help="--replay: each path of hand.spin.SPIN_BY_WIDTH at its own width")
     parser.add_argument("--grid", action="store_true", help="--replay, --compare: the grid search's path instead")
@@ -164,7 +165,7 @@ def main() -> None:
             width_search(pool, tuple(args.widths or [0.045]))
             return
         if args.search == "robust":
-            robust_search(pool, tuple(args.widths) if args.widths else ROBUST_WIDTHS_M, tuple(args.swing))
+            robust_search(pool, tuple(args.widths) if args.widths else ROBUST_WIDTHS_M)
             return
         outcomes = list(pool.map(_search, candidates()))
         outcomes += list(pool.map(_search, refinements(best(outcomes).path)))

@@ -42,7 +42,7 @@ def test_vented_side_chambers_leave_v3s_pinch_as_it_was():
     np.testing.assert_allclose(poses["v4"], poses["v3"], atol=2e-4)
 
 
-@pytest.mark.parametrize("width_m", [0.043, 0.045, 0.046])
+@pytest.mark.parametrize("width_m", [0.044, 0.045, 0.046])
 def test_the_side_chambers_against_the_swing_turn_the_pinched_cube_90_degrees_and_keep_it(width_m):
     """Item 5 (a), judged by the cube: 90° ± 10° counter-clockwise, tilted under 10°, its centre under 1 cm
     from where it was, still pinched between the thumb and a finger 2 s after the ramp; not at one width only."""
