@@ -70,7 +70,11 @@ class Pass:
 # pinch (`hand.scenes.V3_NARROW_PINCH_GRASP`): the palm folded further, the little finger curled less, the swing
 # eased less; it passes every width from 2.8 to 6.0 cm tried.
 PASSES = {"v2.3": Pass(), "v3": Pass(palm=0.52, little=(0.683, 0.054), swing_ease=0.78)}
-PASSES["v4"] = PASSES["v3"]  # v4 is v3 with side chambers, vented here
+# v4 is v3 with side chambers, vented here. Since those are smaller (session 19), v3's pass tips v4's 2.8 cm cube 40.5°
+# (the vented chambers stiffen the middle and ring fingers sideways, by less than before). Of 29 random passes (palm
+# 0.3-0.7, little 0.5-0.95 / 0-0.2, swing kept 0.4-1.0; docs/experiments.md), 19 pass the 2.8, 4.5 and 6.0 cm cubes;
+# this one tilts them least (2.9°, 4.6°, 3.6°).
+PASSES["v4"] = Pass(palm=0.322, little=(0.673, 0.082), swing_ease=0.43)
 
 
 @dataclass(frozen=True)
