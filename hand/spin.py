@@ -10,8 +10,8 @@ The two make the couple about the palm normal that a turn about the cube's centr
 hint); v3's fingers have no such motion (their abduction bellows turn the pinched cube under 1°,
 docs/experiments.md). The pads give as the diagonal comes round (issue 14's second hint) because the
 fingers are soft. The cube is judged `hold_s` after the ramp with the actuation still held: the turn is
-kept by the pads that made it. Ramped back to the grasp's actuation the cube turns back with them (from +83.4°
-to +2.5° at 4.5 cm): the pads never slip.
+kept by the pads that made it. Ramped back to the grasp's actuation the cube turns back with them (session 17's
+path on the 1.75 cm² side chambers: from +83.4° to +2.5° at 4.5 cm): the pads never slip.
 
 `width_paths` and `eased` (session 18) found a path of its own for other widths (`SPIN_BY_WIDTH`: 4.0 cm, and
 2.8 cm eased back after the ramp; none at 3.6 or from 5.0 cm up). `width_paths` and `local_paths`, judged by the
