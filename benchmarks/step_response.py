@@ -150,6 +150,8 @@ def main() -> None:
         hand = replace(hand, side_bends=tuple(replace(s, full_fill_time_s=args.side_fill) for s in hand.side_bends))
     if args.side_area is not None:  # hand v4: weaker (or stronger) side chambers
         areas = args.side_area * len(hand.side_bends) if len(args.side_area) == 1 else args.side_area
+        if len(areas) != len(hand.side_bends):
+            parser.error(f"--side-area: hand {args.hand} has {len(hand.side_bends)} side chambers, not {len(areas)}")
         sides = tuple(replace(s, area_m2=a) for s, a in zip(hand.side_bends, areas, strict=True))
         hand = replace(hand, side_bends=sides)
     pinch = {name: float(value) for name, value in (kv.split("=", 1) for kv in args.pinch)}

@@ -112,10 +112,11 @@ def test_the_28_mm_cube_snaps_past_the_turn_and_settles_at_90_degrees_when_the_p
 
 
 @pytest.mark.parametrize("width_m", [0.028, 0.060])
-def test_v4_shifts_the_papers_narrowest_and_widest_cube_and_its_own_pass_hands_it_to_the_little_finger(width_m):
+def test_v4_shifts_the_papers_narrowest_and_widest_cube_and_its_own_pass_hands_it_to_the_little_finger(
+        width_m, monkeypatch):
     """Items 5 (b)-(d) on hand v4, judged by the cube: a swing shifts the cube 1 cm towards the little finger, and v4's
-    pass (`PASSES["v4"]`) leaves it on the little finger, off the ring, untilted. v3's pass tips the 2.8 cm cube on
-    v4 (its side chambers, vented, make the middle and ring fingers laterally stiffer than v3's; session 19)."""
+    pass (`PASSES["v4"]`) leaves it on the little finger, off the ring, untilted. v3's pass, which v4 used until its
+    side chambers were made smaller (session 19), tips the 2.8 cm cube on v4."""
     from hand.open_loop import PASSES, find_shift, replay_shift_and_pass
 
     swing = find_shift(width_m, hand="v4")
@@ -127,10 +128,6 @@ def test_v4_shifts_the_papers_narrowest_and_widest_cube_and_its_own_pass_hands_i
     assert passed["tilt_deg"] < 10.0 and passed["dz_mm"] > -10.0, passed
     if width_m < 0.03:
         assert PASSES["v4"] != PASSES["v3"]
-        saved = dict(PASSES)
-        try:
-            PASSES["v4"] = PASSES["v3"]
-            borrowed = replay_shift_and_pass(width_m, swing, hand="v4")["pass"]
-        finally:
-            PASSES.update(saved)
+        monkeypatch.setitem(PASSES, "v4", PASSES["v3"])
+        borrowed = replay_shift_and_pass(width_m, swing, hand="v4")["pass"]
         assert not borrowed["succeeded"] and borrowed["tilt_deg"] > 15.0, borrowed
