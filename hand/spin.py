@@ -14,7 +14,8 @@ kept by the pads that made it. Ramped back to the grasp's actuation the cube tur
 path on the 1.75 cm² side chambers: from +83.4° to +2.5° at 4.5 cm): the pads never slip.
 
 `width_paths` and `eased` (session 18) found a path of its own for other widths (`SPIN_BY_WIDTH`: 4.0 cm, and
-2.8 cm eased back after the ramp; none at 3.6 or from 5.0 cm up). `width_paths` and `local_paths`, judged by the
+2.8 cm eased back after the ramp; none at 3.6 or from 5.0 cm up); since session 20 also 4.2 cm, and 4.3 cm by steps
+about it (`scripts/spin_side_bend.py --search local`). `width_paths` and `local_paths`, judged by the
 worst of three widths, are the deterministic search that chose `V4_SPIN` (`candidates` and `refinements` the
 first one, at one width); `python scripts/spin_side_bend.py` runs them.
 These paths are not the spin skill: they show that the plant can do what the spin funnel must learn.
@@ -256,5 +257,14 @@ V4_SPIN_40 = SpinPath(middle_side=0.981, ring_side=0.394, swing=0.286, roll=0.0,
 # (0.241, 0.125, +0.205, 0, −0.141, −0.049, 8 s, eased 0.5)).
 V4_SPIN_28 = SpinPath(middle_side=0.643, ring_side=0.289, swing=0.271, roll=0.0, flex=-0.193, tip=0.083, ramp_s=8.0,
                       ease=0.45)
+# Found by `python scripts/spin_side_bend.py --search width --widths 0.042` (session 20; 8 of its 200 paths meet item
+# 5 (a)): it turns the 4.1-4.25 cm cubes, which V4_SPIN tilts and V4_SPIN_40 turns short (docs/experiments.md).
+V4_SPIN_42 = SpinPath(middle_side=0.894, ring_side=0.476, swing=0.287, roll=0.032, flex=-0.145, tip=0.041, ramp_s=6.0)
+# At 4.3 cm the width search comes no nearer than +78.7°, 11.7 mm away. Two rounds of `--search local` about V4_SPIN_42,
+# judged by the worst of 4.2 and 4.3 cm, found this (session 20, docs/experiments.md): it meets item 5 (a) at 4.2 and
+# 4.3 cm, but not at 4.25 or 4.35 cm; a third round, judged at 4.25, 4.3 and 4.35 cm, found none that meets it at all
+# three (the centre carried 11-13 mm).
+V4_SPIN_43 = SpinPath(middle_side=0.937, ring_side=0.49, swing=0.31, roll=0.019, flex=-0.16, tip=0.016, ramp_s=8.0)
 # Each kept path, by the width it was found at (`scripts/spin_side_bend.py --replay --per-width`).
-SPIN_BY_WIDTH: dict[float, SpinPath] = {0.028: V4_SPIN_28, 0.040: V4_SPIN_40, 0.045: V4_SPIN}
+SPIN_BY_WIDTH: dict[float, SpinPath] = {0.028: V4_SPIN_28, 0.040: V4_SPIN_40, 0.042: V4_SPIN_42, 0.043: V4_SPIN_43,
+                                        0.045: V4_SPIN}

@@ -3,6 +3,8 @@
     python scripts/spin_side_bend.py [--workers 2] [--widths 0.044 0.045 0.046]   # the robust search (17 min)
     python scripts/spin_side_bend.py --search grid                   # the first search, at 4.5 cm only (3 min)
     python scripts/spin_side_bend.py --search width --widths 0.05 0.06   # a path for each width (item 5 (d))
+    python scripts/spin_side_bend.py --search local --around V4_SPIN_42 --widths 0.042 0.043 --seed 60 \
+        --steps 0.06 0.06 0.02 0.03 0.03 0.03                            # steps about one path (40 by default)
     python scripts/spin_side_bend.py --replay [--widths 0.042 0.045 0.047] [--inclinations 0 30] [--grid | --per-width]
     python scripts/spin_side_bend.py --compare sequences/cube_reconfiguration.yaml
 
@@ -12,7 +14,9 @@ grid search judges `hand.spin.candidates()` and
 `hand.spin.refinements()` about the best of those at 4.5 cm. The width search finds a path for each width on its
 own: `hand.spin.width_paths()` (their swing's range grows with the width), then two rounds of steps about the best
 so far (`hand.spin.WIDTH_LOCAL_STEPS`), then each path that turned the cube too far eased back (`hand.spin.EASES`,
-`SpinPath.ease`); it prints one summary line per width, and all of them last. Each search
+`SpinPath.ease`); it prints one summary line per width, and all of them last. The local search takes one round of
+`hand.spin.local_paths()` about `--around` (a kept path's name in `hand.spin`, or a path as JSON), each judged by its
+worst of `--widths`, so that a search can be carried on from where another stopped. Each search
 prints one JSON line per path (judged by the cube a `hold_s` after the ramp with the actuation held), then the best.
 
 `--replay` runs the kept path `hand.spin.V4_SPIN` (`--grid`: `hand.spin.GRID_SPIN`, also for `--compare`) at each
@@ -28,6 +32,7 @@ import argparse
 import json
 from concurrent.futures import ProcessPoolExecutor
 
+from hand import spin
 from hand.spin import (
     GRID_SPIN,
     ROBUST_LOCAL_PATHS,
@@ -87,6 +92,29 @@ def robust_search(pool: ProcessPoolExecutor, widths: tuple[float, ...] = ROBUST_
     print(json.dumps({"best": _robust_row(found), "turned_at_every_width": turned, "paths": len(judged)}))
 
 
+def local_search(pool: ProcessPoolExecutor, around: SpinPath, widths: tuple[float, ...], seed: int, n: int,
+                 step: tuple[float, ...]) -> None:
+    """One round of random steps about `around` (itself included, first), each judged by its worst of `widths`."""
+    judged = list(pool.map(_robust, [(p, widths) for p in [around, *local_paths(around, seed, n, step)]]))
+    for outcomes in judged:
+        print(json.dumps(_robust_row(outcomes)))
+    found = max(judged, key=lambda os: worst_of(os).margin)
+    turned = sum(worst_of(os).turned for os in judged)
+    print(json.dumps({"best": _robust_row(found), "turned_at_every_width": turned, "paths": len(judged)}))
+
+
+def kept_or_given(text: str) -> SpinPath:
+    """`--around`: the name of a path kept in `hand.spin` (e.g. V4_SPIN_42), or one as a JSON object of its fields."""
+    kept = getattr(spin, text, None)
+    if isinstance(kept, SpinPath):
+        return kept
+    try:
+        return SpinPath(**json.loads(text))
+    except (json.JSONDecodeError, TypeError) as error:
+        message = f"not a path kept in hand.spin nor a SpinPath as JSON: {text!r} ({error})"
+        raise argparse.ArgumentTypeError(message) from None
+
+
 def _at_width(pool: ProcessPoolExecutor, paths: list[SpinPath], width: float) -> list[SpinOutcome]:
     return list(pool.map(_replay, [(p, width, 0.0) for p in paths]))
 
@@ -144,11 +172,19 @@ def main() -> None:
                         "(default hand.spin.ROBUST_WIDTHS_M): cube widths, m")
     parser.add_argument("--inclinations", type=float, nargs="+", default=[0.0], help="--replay: palm, degrees")
     parser.add_argument("--compare", metavar="SEQUENCE", help="the sequence's spin demonstration against the path")
-    parser.add_argument("--search", choices=["robust", "grid", "width"], default="robust")
+    parser.add_argument("--search", choices=["robust", "grid", "width", "local"], default="robust")
+    parser.add_argument("--around", type=kept_or_given, help="--search local: the path to step about")
+    parser.add_argument("--seed", type=int, default=0, help="--search local: the steps' seed")
+    parser.add_argument("--paths", type=int, default=40, help="--search local: how many steps")
+    parser.add_argument("--steps", type=float, nargs=6, metavar="SD", default=ROBUST_LOCAL_STEPS[0],
+                        help="--search local: the steps' standard deviations of middle_side, ring_side, swing, roll, "
+                        "flex and tip")
     parser.add_argument("--per-width", action="store_true",
                         help="--replay: each path of hand.spin.SPIN_BY_WIDTH at its own width")
     parser.add_argument("--grid", action="store_true", help="--replay, --compare: the grid search's path instead")
     args = parser.parse_args()
+    if args.search == "local" and (args.around is None or not args.widths):
+        parser.error("--search local needs --around and --widths")
     if args.compare:
         compare(args.compare, GRID_SPIN if args.grid else V4_SPIN)
         return
@@ -163,6 +199,9 @@ def main() -> None:
             return
         if args.search == "width":
             width_search(pool, tuple(args.widths or [0.045]))
+            return
+        if args.search == "local":
+            local_search(pool, args.around, tuple(args.widths), args.seed, args.paths, tuple(args.steps))
             return
         if args.search == "robust":
             robust_search(pool, tuple(args.widths) if args.widths else ROBUST_WIDTHS_M)

@@ -87,11 +87,12 @@ def test_a_sequence_may_name_v4s_side_chambers_on_v4_and_is_refused_them_on_v3()
     assert "skills.spin.actuators.1: unknown actuator 'middle.side'" in str(refused.value.errors)
 
 
-def test_the_40_mm_cube_that_the_45_mm_path_tips_is_turned_by_a_path_of_its_own():
+@pytest.mark.parametrize("width_m", [0.040, 0.042, 0.043])
+def test_a_cube_that_the_45_mm_path_tips_is_turned_by_a_path_of_its_own(width_m):
     """Item 5 (d) asks for the turn at other widths: each width may have its own path (hand.spin.SPIN_BY_WIDTH)."""
     from hand.spin import SPIN_BY_WIDTH, V4_SPIN, replay_spin
 
-    borrowed, own = replay_spin(V4_SPIN, 0.040), replay_spin(SPIN_BY_WIDTH[0.040], 0.040)
+    borrowed, own = replay_spin(V4_SPIN, width_m), replay_spin(SPIN_BY_WIDTH[width_m], width_m)
     assert borrowed.end is not None and borrowed.end.tilt_deg > 10.0 and not borrowed.turned, borrowed.as_dict()
     assert own.end is not None and own.turned, own.as_dict()
     assert 80.0 <= own.end.yaw_deg <= 100.0 and own.end.tilt_deg < 10.0 and own.drift_m < 0.01 and own.end.held
