@@ -132,3 +132,26 @@ def test_v4_shifts_the_papers_narrowest_and_widest_cube_and_its_own_pass_hands_i
         monkeypatch.setitem(PASSES, "v4", PASSES["v3"])
         borrowed = replay_shift_and_pass(width_m, swing, hand="v4")["pass"]
         assert not borrowed["succeeded"] and borrowed["tilt_deg"] > 15.0, borrowed
+
+
+def test_the_local_search_takes_a_kept_path_by_name_and_refuses_anything_else_with_exit_2():
+    """`scripts/spin_side_bend.py --search local --around`: a path kept in hand.spin, or one as JSON; else exit 2."""
+    import importlib.util
+    import subprocess
+    import sys
+
+    script = Path(__file__).parents[1] / "scripts" / "spin_side_bend.py"
+    loaded = importlib.util.spec_from_file_location("spin_side_bend", script)
+    module = importlib.util.module_from_spec(loaded)
+    loaded.loader.exec_module(module)
+    from hand.spin import V4_SPIN_42, SpinPath
+
+    assert module.kept_or_given("V4_SPIN_42") == V4_SPIN_42
+    assert module.kept_or_given('{"middle_side": 0.5, "ring_side": 0.4, "swing": 0.3}') == SpinPath(0.5, 0.4, 0.3)
+    for around in ("V4_SPIN_99", '{"middle_side": 0.5}', "SIDES"):
+        refused = subprocess.run([sys.executable, str(script), "--search", "local", "--around", around, "--widths",
+                                  "0.045"], capture_output=True, text=True)
+        assert refused.returncode == 2 and "--around" in refused.stderr, refused.stderr
+    missing = subprocess.run([sys.executable, str(script), "--search", "local", "--widths", "0.045"],
+                             capture_output=True, text=True)
+    assert missing.returncode == 2 and "needs --around and --widths" in missing.stderr
