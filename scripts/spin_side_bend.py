@@ -109,7 +109,12 @@ def kept_or_given(text: str) -> SpinPath:
     if isinstance(kept, SpinPath):
         return kept
     try:
-        return SpinPath(**json.loads(text))
+        fields = json.loads(text)
+        path = SpinPath(**fields)
+        bad = [k for k, v in fields.items() if isinstance(v, bool) or not isinstance(v, int | float)]
+        if bad:
+            raise TypeError(f"not a number: {', '.join(bad)}")
+        return path
     except (json.JSONDecodeError, TypeError) as error:
         message = f"not a path kept in hand.spin nor a SpinPath as JSON: {text!r} ({error})"
         raise argparse.ArgumentTypeError(message) from None

@@ -148,7 +148,8 @@ def test_the_local_search_takes_a_kept_path_by_name_and_refuses_anything_else_wi
 
     assert module.kept_or_given("V4_SPIN_42") == V4_SPIN_42
     assert module.kept_or_given('{"middle_side": 0.5, "ring_side": 0.4, "swing": 0.3}') == SpinPath(0.5, 0.4, 0.3)
-    for around in ("V4_SPIN_99", '{"middle_side": 0.5}', "SIDES"):
+    for around in ("V4_SPIN_99", '{"middle_side": 0.5}', "SIDES", "[0.5, 0.4, 0.3]",
+                   '{"middle_side": "high", "ring_side": 0.4, "swing": 0.3}'):
         refused = subprocess.run([sys.executable, str(script), "--search", "local", "--around", around, "--widths",
                                   "0.045"], capture_output=True, text=True)
         assert refused.returncode == 2 and "--around" in refused.stderr, refused.stderr
