@@ -263,7 +263,7 @@ V4_SPIN_42 = SpinPath(middle_side=0.894, ring_side=0.476, swing=0.287, roll=0.03
 # At 4.3 cm the width search comes no nearer than +78.7°, 11.7 mm away. Two rounds of `--search local` about V4_SPIN_42,
 # judged by the worst of 4.2 and 4.3 cm, found this (session 20, docs/experiments.md): it meets item 5 (a) at 4.2 and
 # 4.3 cm, but not at 4.25 or 4.35 cm; a third round, judged at 4.25, 4.3 and 4.35 cm, found none that meets it at all
-# three (the centre carried 11-13 mm).
+# three (its nearest carried the centre 11.6-11.7 mm).
 V4_SPIN_43 = SpinPath(middle_side=0.937, ring_side=0.49, swing=0.31, roll=0.019, flex=-0.16, tip=0.016, ramp_s=8.0)
 # Each kept path, by the width it was found at (`scripts/spin_side_bend.py --replay --per-width`).
 SPIN_BY_WIDTH: dict[float, SpinPath] = {0.028: V4_SPIN_28, 0.040: V4_SPIN_40, 0.042: V4_SPIN_42, 0.043: V4_SPIN_43,

@@ -85,17 +85,17 @@ def robust_search(pool: ProcessPoolExecutor, widths: tuple[float, ...] = ROBUST_
         around = worst_of(max(judged, key=lambda os: worst_of(os).margin)).path
         steps = local_paths(around, ROBUST_LOCAL_SEED + k, ROBUST_LOCAL_PATHS, step)
         judged += list(pool.map(_robust, [(p, widths) for p in steps]))
-    for outcomes in judged:
-        print(json.dumps(_robust_row(outcomes)))
-    found = max(judged, key=lambda os: worst_of(os).margin)
-    turned = sum(worst_of(os).turned for os in judged)
-    print(json.dumps({"best": _robust_row(found), "turned_at_every_width": turned, "paths": len(judged)}))
+    _report_worst_of(judged)
 
 
 def local_search(pool: ProcessPoolExecutor, around: SpinPath, widths: tuple[float, ...], seed: int, n: int,
                  step: tuple[float, ...]) -> None:
     """One round of random steps about `around` (itself included, first), each judged by its worst of `widths`."""
-    judged = list(pool.map(_robust, [(p, widths) for p in [around, *local_paths(around, seed, n, step)]]))
+    _report_worst_of(list(pool.map(_robust, [(p, widths) for p in [around, *local_paths(around, seed, n, step)]])))
+
+
+def _report_worst_of(judged: list[list[SpinOutcome]]) -> None:
+    """One JSON line per path judged at several widths, then the best by its worst width and how many turned."""
     for outcomes in judged:
         print(json.dumps(_robust_row(outcomes)))
     found = max(judged, key=lambda os: worst_of(os).margin)
