@@ -16,7 +16,8 @@ from pathlib import Path
 import numpy as np
 from rich.progress import Progress
 
-from funnels.deformation import FreeGroup, FreeMotionModel, StaleFormatError, fit_free_model
+from funnels.deformation import MODEL_KIND, FreeGroup, FreeMotionModel, StaleFormatError, fit_free_model
+from funnels.files import npz_of_kind, refuse_foreign
 
 # Given the groups, yields (group, actuation, sensors) in any order: a plant whose groups move
 # independently may sample them at once.
@@ -47,6 +48,8 @@ def calibrate(actuators: tuple[str, ...], sensors: tuple[str, ...], groups: list
     """
     folder = cache_dir or default_cache_dir()
     path = cache_path(folder, fingerprint)
+    # a file of the user's under our name in the cache folder is theirs: refused, before minutes of sampling
+    refuse_foreign(path, npz_of_kind(MODEL_KIND), "free-motion model", "give another cache folder (--cache)")
     if path.exists():
         try:  # a damaged or crafted entry is an error (ModelFileError, exit 2): it says to delete it
             model = FreeMotionModel.load(path, fingerprint=fingerprint)

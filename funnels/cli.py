@@ -16,7 +16,7 @@ import sys
 from pathlib import Path
 
 from funnels.deformation import ModelFileError
-from funnels.files import atomic_write, atomic_write_text
+from funnels.files import ForeignFileError, atomic_write, atomic_write_text
 from funnels.interrupt import Sigint
 from funnels.plant import PlantFault
 from funnels.tree.build import describe_tree
@@ -107,7 +107,7 @@ def _options(args: argparse.Namespace, **extra):
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    from funnels.tree.executor import prepare_memories
+    from funnels.tree.executor import prepare_memories, refuse_foreign_memory
     from funnels.tree.rig import build_rig
     from funnels.tree.schema import FunnelSpec
 
@@ -116,6 +116,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     if not isinstance(spec, FunnelSpec) or spec.demo is None:
         print(f"{args.file}: skills.{args.skill}: not a funnel skill with a demo", file=sys.stderr)
         return EXIT_BAD_INPUT
+    refuse_foreign_memory(sequence, spec.target_from or args.skill)  # before the calibration's minutes
     try:
         rig = build_rig(sequence, args.seed, args.cache)
     except PlantFault as fault:
@@ -144,9 +145,14 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from funnels.tree.executor import run_sequence
+    from funnels.tree.build import skills_the_tree_uses
+    from funnels.tree.executor import refuse_foreign_memory, run_sequence
+    from funnels.tree.schema import FunnelSpec
 
     sequence = _load(args)
+    for name in sorted(skills_the_tree_uses(sequence)):  # a user's file where a memory goes: refused before any work
+        if isinstance(sequence.skills[name], FunnelSpec):
+            refuse_foreign_memory(sequence, name)
     if args.record is not None and not sequence.task.can_render:
         print(f"{args.file}: scene.task: --record needs frames, and the {sequence.task.name} task cannot render",
               file=sys.stderr)
@@ -310,6 +316,9 @@ def cmd_inspect(args: argparse.Namespace) -> int:
             print(f"{args.log}: no tick {args.tick} (the run has ticks 1..{last})", file=sys.stderr)
             return EXIT_BAD_INPUT
         print(f"tick {args.tick}\n" + render_tree(log.nodes, states))
+        record = next(t for t in log.ticks if t["tick"] == args.tick)
+        for line in funnel_lines(record):
+            print(line)
         return EXIT_OK
     print(summarise(log))
     return EXIT_OK
@@ -323,12 +332,26 @@ def cmd_plot(args: argparse.Namespace) -> int:
         return EXIT_BAD_INPUT
     out = args.out or args.log.with_suffix(".png")
     try:
-        drawn = plot_run(log, out, args.width)
+        drawn = plot_run(log, out, args.width, named=args.out is not None)
     except ValueError as error:
         print(f"funnels plot: {args.log}: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
     print(json.dumps({"png": str(out), "funnels": drawn}))
     return EXIT_OK
+
+
+def funnel_lines(record: dict) -> list[str]:
+    """A tick's funnels: the active one, and any that exited on it, each with its error against its
+    threshold and every target dimension's Δs against its target (normalised)."""
+    states = [(record["active"], "RUNNING", record)] if "error" in record and record.get("active") else []
+    states = [(e["skill"], e["status"], e) for e in record.get("exits", ())] + states
+    lines = []
+    for name, status, state in states:
+        lines.append(f"{name}: {status}, error {state['error']:.4f} / threshold {state['threshold']:g}, "
+                     f"{state['jacobians']} Jacobian(s)" + (" (its exit)" if status != "RUNNING" else ""))
+        lines += [f"  {dim}: Δs {value:+.4f}, target {state['target'][dim]:+.4f}"
+                  for dim, value in state["deformation"].items()]
+    return lines
 
 
 def summarise(log: RunLog) -> str:
@@ -531,7 +554,7 @@ def main(argv: list[str] | None = None) -> int:
     except SequenceError as error:
         print(error, file=sys.stderr)
         return EXIT_BAD_INPUT
-    except ModelFileError as error:
+    except (ModelFileError, ForeignFileError) as error:
         print(f"funnels: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
 

@@ -124,6 +124,7 @@ class FunnelController:
     reason: str = field(default="", init=False)
     ticks: int = field(default=0, init=False)
     error: float = field(default=float("nan"), init=False)
+    error_vector: np.ndarray | None = field(default=None, init=False)  # e of the last tick, whose norm is `error`
     jacobians_probed: int = field(default=0, init=False)
     jacobians_reused: int = field(default=0, init=False)
     jacobians_updated: int = field(default=0, init=False)  # Broyden updates stored back
@@ -193,7 +194,7 @@ class FunnelController:
             return
         ds = self.deformation.state(s, a)
         e = self.deformation.normaliser.difference(ds)[self._dims] - self._target_n
-        self.error = float(np.linalg.norm(e))
+        self.error, self.error_vector = float(np.linalg.norm(e)), e
         self.errors.append(self.error)
         self._best_error = min(self._best_error, self.error)
         if self._phase == "entry":

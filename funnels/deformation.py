@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import minimize
 
-from funnels.files import atomic_write
+from funnels.files import atomic_write, npz_of_kind
 
 FORMAT_VERSION = 1
 
@@ -154,6 +154,8 @@ class FreeGroup:
     sensors: tuple[str, ...]
 
 
+MODEL_KIND = "free_motion_model"  # the `kind` array of a cached free-motion model
+
 @dataclass
 class FreeMotionModel:
     """f_free for the whole sensor vector: one MLP per group; ungrouped sensors are constants."""
@@ -191,7 +193,7 @@ class FreeMotionModel:
     # -------------------------------------------------------------- persistence
     def save(self, path: str | Path) -> None:
         arrays: dict[str, np.ndarray] = {
-            "version": np.array(FORMAT_VERSION), "kind": np.array("free_motion_model"),
+            "version": np.array(FORMAT_VERSION), "kind": np.array(MODEL_KIND),
             "fingerprint": np.array(self.fingerprint), "actuators": np.array(self.actuators),
             "sensors": np.array(self.sensors), "constants": self.constants,
             **({"sample_lo": self.sample_range[0], "sample_hi": self.sample_range[1]} if self.sample_range else {}),
@@ -205,13 +207,13 @@ class FreeMotionModel:
                 arrays[f"g{g}_w{k}"] = w
             for name in ("x_mean", "x_std", "y_mean", "y_std"):
                 arrays[f"g{g}_{name}"] = getattr(net, name)
-        atomic_savez(path, arrays)
+        atomic_savez(path, arrays, what="free-motion model")
 
     @classmethod
     def load(cls, path: str | Path, fingerprint: str | None = None) -> FreeMotionModel:
         """Loads and checks a model; `fingerprint` refuses a model fitted on another plant."""
         remedy = "delete it and the next run calibrates again"
-        check = FileCheck(path, read_npz(path, "free_motion_model", remedy), "free-motion model", remedy)
+        check = FileCheck(path, read_npz(path, MODEL_KIND, remedy), "free-motion model", remedy)
         model_print = check.text("fingerprint")
         if fingerprint is not None and model_print != fingerprint:
             raise ModelFileError(f"{path}: free-motion model was fitted on plant {model_print}, "
@@ -330,9 +332,11 @@ class Normaliser:
         return ds / (self.span if ds.ndim == 1 else self.span[:, None])
 
 
-def atomic_savez(path: str | Path, arrays: dict[str, np.ndarray]) -> None:
-    """np.savez to a temporary file beside `path`, then rename: never a half-written file."""
-    atomic_write(path, lambda f: np.savez(f, **arrays))
+def atomic_savez(path: str | Path, arrays: dict[str, np.ndarray], what: str | None = None) -> None:
+    """np.savez to a temporary file beside `path`, then rename: never a half-written file. With `what`, a file
+    already there is replaced only if it is an archive of the same `kind` (else ForeignFileError)."""
+    ours = npz_of_kind(str(arrays["kind"])) if what is not None else None
+    atomic_write(path, lambda f: np.savez(f, **arrays), ours, what or "file")
 
 
 MAX_NPZ_BYTES = 256_000_000  # a memory of 10 000 tuples is about 35 MB; a crafted archive may unpack to any size

@@ -25,7 +25,17 @@ from typing import Any, TypeVar
 
 from funnels.calibration import default_cache_dir
 from funnels.cluster import JobError, map_on_ray
-from funnels.files import atomic_write_text
+from funnels.files import (
+    SOFTWARE,
+    Recogniser,
+    atomic_write,
+    atomic_write_text,
+    npz_of_kind,
+    picture_of_ours,
+    refuse_foreign,
+    starts_with,
+)
+from funnels.memory import KIND as MEMORY_KIND
 from funnels.tree.executor import RunOptions, run_sequence
 from funnels.tree.loader import load_sequence
 from funnels.tree.schema import FunnelSpec
@@ -96,7 +106,9 @@ def _run(file: Path, overrides: tuple[str, ...], seed: int, cache_dir: Path | No
         report = _run_sequence(sequence, RunOptions(seed=seed, cache_dir=cache_dir, frozen=frozen, log=log,
                                                    echo=lambda line: None))
         records = [json.loads(line) for line in log.read_text().splitlines()]
-    ticks = [r for r in records if r["record"] == "tick" and r.get("active") == name]
+    ticks = [state for r in records if r["record"] == "tick"  # while it ran, and the tick it exited on
+             for state in [*(e for e in r.get("exits", ()) if e["skill"] == name),
+                           *([r] if r.get("active") == name and "error" in r else [])]]
     trace = [r["deformation"].get(PLOT_DIM) for r in ticks]
     target = ticks[0]["target"].get(PLOT_DIM) if ticks else None
     skill = next((s for s in report["skills"] if s["name"] == name), {})
@@ -249,9 +261,10 @@ def run_experiment(name: str, file: Path, out: Path, workers: int, seed: int = 0
     """
     check_overrides(name, overrides)
     varied = chosen(variations(name, file, overrides), only)  # a bad name fails before anything runs
+    check_outputs(name, out)  # a file of the user's in the way: refused before any work, nothing written
     out.mkdir(parents=True, exist_ok=True)
     memory = (out / "memory-learnt.npz").resolve()
-    if memory.exists():
+    if memory.exists():  # ours (check_outputs): the learning run starts from an empty memory
         memory.unlink()
     cache_dir = cache_dir or default_cache_dir()  # named in every job, so a cluster can be sent it
     learnt = _run(file, overrides, seed, cache_dir, memory, frozen=False)
@@ -265,6 +278,43 @@ def run_experiment(name: str, file: Path, out: Path, workers: int, seed: int = 0
 
 CSV_FIELDS = ("variation", "status", "controller_status", "jacobians", "jacobians_probed", "iterations",
               "sim_time_s", "dx_m", "dy_m", "dz_m", "tilt_deg", "final_error", "seed", "reason")
+ROBUSTNESS_FIELDS = ("seed", "offset_x_mm", "offset_y_mm", "yaw_deg", "run_status", "skill", "status",
+                     "jacobians_probed", "jacobians_reused", "ticks", "dx_mm", "dy_mm", "dz_mm", "turn_deg",
+                     "tilt_deg", "reason")
+SLIDE_FIELDS = ("sequence", "object", "status", "distance_m", "target_n", "mean_n", "min_n", "max_n", "in_band",
+                "contact_lost_ticks", "max_penetration_m")
+SLIDE_OBJECTS = ("low", "mid", "tall")
+
+
+def _csv_of(fields: tuple[str, ...]) -> Recogniser:
+    return starts_with(",".join(fields) + "\n")
+
+
+def experiment_outputs(name: str, out: Path) -> list[tuple[Path, Recogniser, str]]:
+    """Every file the experiment `name` writes in `out`, with how to tell it is ours and what it is."""
+    memory = npz_of_kind(MEMORY_KIND)
+    if name == "robustness":
+        return [(out / "robustness.csv", _csv_of(ROBUSTNESS_FIELDS), "robustness CSV"),
+                (out / "robustness.md", starts_with("**robustness**"), "robustness table")]
+    if name == "table-sliding":
+        return [(out / "table-sliding.csv", _csv_of(SLIDE_FIELDS), "table-sliding CSV"),
+                (out / "table-sliding.png", picture_of_ours, "table-sliding plot"),
+                *((out / f"memory-{k}-{obj}.npz", memory, "funnel memory") for k in (0, 1) for obj in SLIDE_OBJECTS)]
+    return [(out / f"{name}.csv", _csv_of(CSV_FIELDS), f"{name} CSV"),
+            (out / f"{name}.md", starts_with(f"**{name}**"), f"{name} table"),
+            (out / f"{name}.png", picture_of_ours, f"{name} plot"),
+            (out / "memory-learnt.npz", memory, "funnel memory")]
+
+
+def check_outputs(name: str, out: Path) -> None:
+    """Refuses (ForeignFileError) before any work if a file the experiment would write is not ours."""
+    for path, ours, what in experiment_outputs(name, out):
+        refuse_foreign(path, ours, what)
+
+
+def _write(name: str, out: Path, filename: str, text: str) -> None:
+    path, ours, what = next(o for o in experiment_outputs(name, out) if o[0].name == filename)
+    atomic_write_text(path, text, ours, what)
 
 
 def write_outputs(name: str, out: Path, rows: list[dict[str, Any]], learnt: dict[str, Any]) -> None:
@@ -273,8 +323,8 @@ def write_outputs(name: str, out: Path, rows: list[dict[str, Any]], learnt: dict
     writer.writeheader()
     for row in rows:
         writer.writerow({k: (f"{row[k]:.5f}" if isinstance(row[k], float) else row[k]) for k in CSV_FIELDS})
-    atomic_write_text(out / f"{name}.csv", buffer.getvalue())
-    atomic_write_text(out / f"{name}.md", summary_table(name, rows, learnt))
+    _write(name, out, f"{name}.csv", buffer.getvalue())
+    _write(name, out, f"{name}.md", summary_table(name, rows, learnt))
     plot(name, out / f"{name}.png", rows)
 
 
@@ -330,18 +380,13 @@ def plot(name: str, path: Path, rows: list[dict[str, Any]]) -> None:
     ax.legend(fontsize=6, ncol=2, loc="best")
     fig.tight_layout()
     buffer = io.BytesIO()
-    fig.savefig(buffer, format="png")
+    fig.savefig(buffer, format="png", metadata={"Software": SOFTWARE})
     plt.close(fig)
-    from funnels.files import atomic_write
-
-    atomic_write(path, lambda f: f.write(buffer.getvalue()))
+    atomic_write(path, lambda f: f.write(buffer.getvalue()), picture_of_ours, "plot")
 
 
 # ------------------------------------------------------------------------------------ robustness
-START_OFFSET_M, START_YAW_DEG = 0.003, 5.0  # issue 5: the cube's start perturbed by ±3 mm and ±5°
-ROBUSTNESS_FIELDS = ("seed", "offset_x_mm", "offset_y_mm", "yaw_deg", "run_status", "skill", "status",
-                     "jacobians_probed", "jacobians_reused", "ticks", "dx_mm", "dy_mm", "dz_mm", "turn_deg",
-                     "tilt_deg", "reason")
+START_OFFSET_M, START_YAW_DEG = 0.003, 5.0  # the cube's start perturbed by ±3 mm and ±5°
 
 
 def start_perturbation(seed: int) -> tuple[float, float, float]:
@@ -408,6 +453,7 @@ def run_robustness(file: Path, out: Path, seeds: int, workers: int, cache_dir: P
                    cluster: str | None = None) -> list[dict[str, Any]]:
     """Issue 5's sweep: the sequence (with `overrides`) from `seeds` perturbed starts, seeds
     `first_seed` onwards (a held-out set is a later first seed); a CSV row per seed and skill, and a table."""
+    check_outputs("robustness", out)
     out.mkdir(parents=True, exist_ok=True)
     cache_dir = cache_dir or default_cache_dir()
     with tempfile.TemporaryDirectory() as folder:
@@ -421,8 +467,8 @@ def run_robustness(file: Path, out: Path, seeds: int, workers: int, cache_dir: P
     writer.writeheader()
     for row in rows:
         writer.writerow({k: (f"{row[k]:.2f}" if isinstance(row[k], float) else row[k]) for k in ROBUSTNESS_FIELDS})
-    atomic_write_text(out / "robustness.csv", buffer.getvalue())
-    atomic_write_text(out / "robustness.md", robustness_table(rows, seeds, overrides))
+    _write("robustness", out, "robustness.csv", buffer.getvalue())
+    _write("robustness", out, "robustness.md", robustness_table(rows, seeds, overrides))
     return rows
 
 
@@ -454,8 +500,6 @@ def _span(rows: list[dict[str, Any]], key: str, fmt: str = "{:.0f}") -> str:
 
 
 # ------------------------------------------------------------------------------------ table sliding
-SLIDE_OBJECTS = ("low", "mid", "tall")
-
 
 def _slide_job(job: tuple[str, str, int, str | None, str, bool]) -> dict[str, Any]:
     file, obj, seed, cache, memory, feedback = job
@@ -475,21 +519,21 @@ def _slide_job(job: tuple[str, str, int, str | None, str, bool]) -> dict[str, An
 def run_table_sliding(file: Path, baseline: Path, out: Path, workers: int, seed: int = 0,
                       cache_dir: Path | None = None) -> list[dict[str, Any]]:
     """Each object with the feedback (FILE) and without (the baseline), a CSV and Fig. 7's force plot."""
+    check_outputs("table-sliding", out)
     out.mkdir(parents=True, exist_ok=True)
     jobs = [(str(f), obj, seed, str(cache_dir) if cache_dir else None, str((out / f"memory-{k}-{obj}.npz").resolve()),
              f == file) for k, f in enumerate((file, baseline)) for obj in SLIDE_OBJECTS]
     rows = map_jobs(_slide_job, jobs, workers)
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(["sequence", "object", "status", "distance_m", "target_n", "mean_n", "min_n", "max_n",
-                     "in_band", "contact_lost_ticks", "max_penetration_m"])
+    writer.writerow(SLIDE_FIELDS)
     for r in rows:
         s = r["slide"] or {}
         f = s.get("force_n", {})
         in_band = bool(f) and f["min"] >= f["target"] - 1.0 and f["max"] <= f["target"] + 1.0
         writer.writerow([r["sequence"], r["object"], r["status"], s.get("distance_m"), f.get("target"), f.get("mean"),
                          f.get("min"), f.get("max"), in_band, s.get("contact_lost_ticks"), s.get("max_penetration_m")])
-    atomic_write_text(out / "table-sliding.csv", buffer.getvalue())
+    _write("table-sliding", out, "table-sliding.csv", buffer.getvalue())
     _plot_slides(rows, out / "table-sliding.png")
     return rows
 
@@ -519,8 +563,6 @@ def _plot_slides(rows: list[dict[str, Any]], path: Path) -> None:
     axes[0].legend(fontsize=7, loc="lower left")
     fig.tight_layout()
     buffer = io.BytesIO()
-    fig.savefig(buffer, format="png")
+    fig.savefig(buffer, format="png", metadata={"Software": SOFTWARE})
     plt.close(fig)
-    from funnels.files import atomic_write
-
-    atomic_write(path, lambda f: f.write(buffer.getvalue()))
+    atomic_write(path, lambda f: f.write(buffer.getvalue()), picture_of_ours, "plot")

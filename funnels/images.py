@@ -1,17 +1,25 @@
-"""Frames to files: PNG and animated GIF, written atomically (a half-written picture never replaces a good one)."""
+"""Frames to files: PNG and animated GIF, written atomically (a half-written picture never replaces a good one),
+each tagged as ours (`funnels.files.SOFTWARE`) so that a later write knows it may replace it."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import numpy as np
-from PIL import Image, ImageDraw, ImageFont
+from PIL import Image, ImageDraw, ImageFont, PngImagePlugin
 
-from funnels.files import atomic_write
+from funnels.files import SOFTWARE, atomic_write
+
+
+def png_tag() -> PngImagePlugin.PngInfo:
+    info = PngImagePlugin.PngInfo()
+    info.add_text("Software", SOFTWARE)
+    return info
 
 
 def save_png(image: np.ndarray, path: str | Path) -> None:
-    atomic_write(path, lambda f: Image.fromarray(image).save(f, format="PNG"))
+    """A PNG at `path`, a file the user named: replaced whatever it held."""
+    atomic_write(path, lambda f: Image.fromarray(image).save(f, format="PNG", pnginfo=png_tag()))
 
 
 def save_gif(frames: list[np.ndarray], path: str | Path, fps: float = 10.0) -> None:
@@ -20,7 +28,8 @@ def save_gif(frames: list[np.ndarray], path: str | Path, fps: float = 10.0) -> N
         raise ValueError("no frames to write")
     images = [Image.fromarray(f).quantize(colors=64, method=Image.Quantize.MEDIANCUT) for f in frames]
     atomic_write(path, lambda f: images[0].save(f, format="GIF", save_all=True, append_images=images[1:],
-                                                duration=round(1000 / fps), loop=0, optimize=True))
+                                                duration=round(1000 / fps), loop=0, optimize=True,
+                                                comment=SOFTWARE.encode()))
 
 
 def annotate(image: np.ndarray, text: str, size_px: int = 15) -> np.ndarray:

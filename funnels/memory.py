@@ -160,7 +160,7 @@ class FunnelMemory:
         arrays["demonstration_names"] = np.array(list(self.demonstrations), dtype=str)
         for name, record in self.demonstrations.items():
             arrays[f"demonstration:{name}"] = np.array(record)
-        atomic_savez(path, arrays)
+        atomic_savez(path, arrays, what="funnel memory")  # never over a file of the user's
 
     @classmethod
     def load(cls, path: str | Path, sensors: tuple[str, ...] | None = None,

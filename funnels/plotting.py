@@ -11,22 +11,27 @@ import io
 from pathlib import Path
 from typing import Any
 
-from funnels.files import atomic_write
+from funnels.files import SOFTWARE, atomic_write, picture_of_ours, refuse_foreign
 from funnels.tree.status import RunLog
 
 
 def funnel_ticks(log: RunLog) -> dict[str, list[dict[str, Any]]]:
-    """The tick records of each funnel skill while it was the active one, in order of first activity."""
+    """The tick records of each funnel skill while it was the active one, and the tick it exited on (its
+    error, Δs and target there), in order of first activity."""
     out: dict[str, list[dict[str, Any]]] = {}
     for record in log.ticks:
+        for exit_ in record.get("exits", ()):  # it finished on this tick, while another may have begun
+            out.setdefault(exit_["skill"], []).append({**record, **exit_, "active": exit_["skill"]})
         if record.get("active") and "error" in record:
             out.setdefault(record["active"], []).append(record)
     return out
 
 
-def plot_run(log: RunLog, path: str | Path, width_px: int = 1400) -> list[str]:
+def plot_run(log: RunLog, path: str | Path, width_px: int = 1400, named: bool = True) -> list[str]:
     """Draws the run into a PNG at `path` (atomically); returns the funnels drawn. A run in which no
-    funnel ran has nothing to draw: ValueError."""
+    funnel ran has nothing to draw: ValueError. A `path` the user did not name replaces only a plot of ours."""
+    if not named:
+        refuse_foreign(path, picture_of_ours, "plot", "name the plot with --out")
     import matplotlib
 
     matplotlib.use("Agg")
@@ -65,9 +70,9 @@ def plot_run(log: RunLog, path: str | Path, width_px: int = 1400) -> list[str]:
     fig.suptitle(f"{title} — {status}  (dotted: a Jacobian probed, as its probe ended)", fontsize=10)
     fig.tight_layout()
     buffer = io.BytesIO()
-    fig.savefig(buffer, format="png")
+    fig.savefig(buffer, format="png", metadata={"Software": SOFTWARE})
     plt.close(fig)
-    atomic_write(path, lambda f: f.write(buffer.getvalue()))
+    atomic_write(path, lambda f: f.write(buffer.getvalue()), None if named else picture_of_ours, "plot")
     return list(by_funnel)
 
 

@@ -27,8 +27,9 @@ from py_trees.common import Status
 
 from funnels.deformation import ModelFileError
 from funnels.demo import target_from_demonstration
-from funnels.files import atomic_write_text
+from funnels.files import ForeignFileError, atomic_write_text, npz_of_kind, refuse_foreign
 from funnels.images import annotate, save_gif
+from funnels.memory import KIND as MEMORY_KIND
 from funnels.memory import FunnelMemory
 from funnels.plant import PlantFault
 from funnels.tree.build import TreeBuilder, funnel_skill, ordered_nodes, skills_the_tree_uses
@@ -114,6 +115,13 @@ def _stored_demonstration(name: str, memory: FunnelMemory, record: str, options:
     return True
 
 
+def refuse_foreign_memory(sequence: Sequence, name: str) -> None:
+    """ForeignFileError if skill `name`'s memory path holds a file that is not a funnel memory: `--fresh`
+    ignores stored memories, and a file that is not one is the user's, never replaced."""
+    refuse_foreign(sequence.memory_path(name), npz_of_kind(MEMORY_KIND), "funnel memory",
+                   f"point skills.{name}.memory in {sequence.path} elsewhere")
+
+
 def prepare_memories(sequence: Sequence, rig: Rig, options: RunOptions, only: set[str] | None = None,
                      provenance: dict[str, dict[str, Any]] | None = None) -> tuple[dict[str, FunnelMemory], list[str]]:
     """Each funnel's memory (loaded, or new), with a target; records missing demonstrations.
@@ -129,6 +137,7 @@ def prepare_memories(sequence: Sequence, rig: Rig, options: RunOptions, only: se
             continue
         path = sequence.memory_path(name)
         memory = None
+        refuse_foreign_memory(sequence, name)
         if path.exists() and not options.fresh:
             memory = FunnelMemory.load(path, tuple(plant.sensors), tuple(plant.actuators), rig.fingerprint)
         elif options.frozen and not options.fresh:  # asked to use a memory, and none is there: say so
@@ -207,8 +216,8 @@ def run_sequence(sequence: Sequence, options: RunOptions, rig: Rig | None = None
     own_rig = rig is None
     try:
         rig = rig or build_rig(sequence, options.seed, options.cache_dir, show_progress=options.live)
-    except ModelFileError:
-        raise  # bad input (a crafted calibration): exit 2, nothing written
+    except (ModelFileError, ForeignFileError):
+        raise  # bad input (a crafted calibration, a file of the user's in the cache): exit 2, nothing written
     except (Exception, KeyboardInterrupt) as error:  # a plant fault (the grasp did not hold), Ctrl-C, or a bug
         return _failed_before_the_tree(sequence, options, wall_start, *_stopped_by(
             error, "plant fault while forming the scene", "while forming the scene (calibration included)"))
@@ -251,8 +260,8 @@ def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -
     try:
         memories, recorded = prepare_memories(sequence, rig, options, only=skills_the_tree_uses(sequence),
                                               provenance=provenance)
-    except ModelFileError:
-        raise  # bad input (a crafted memory): exit 2, nothing written
+    except (ModelFileError, ForeignFileError):
+        raise  # bad input (a crafted memory, a file of the user's): exit 2, nothing written
     except (Exception, KeyboardInterrupt) as error:
         return _failed_before_the_tree(sequence, options, wall_start, *_stopped_by(
             error, "plant fault", "while preparing the memories (demonstrations included); nothing stored"))
@@ -381,13 +390,28 @@ def _tick_record(tick: int, time_s: float, states: dict[str, NodeState], builder
         record["measure"] = rig.measure()
     if active is not None and active.controller is not None:
         c = active.controller
-        target_n = c.target_normalised
-        record.update(active=active.name, error=round(c.error, 6), threshold=active.skill.threshold,
-                      jacobians=c.jacobians_used,
-                      deformation={d: round(float(v), 6) for d, v in zip(active.skill.target_dims,
-                                                                          c.current_error() + target_n, strict=True)},
-                      target={d: round(float(v), 6) for d, v in zip(active.skill.target_dims, target_n, strict=True)})
+        record.update(active=active.name, **_funnel_state(active, c.current_error()))
+    # a funnel that finished on this tick: its exit, where the paper's Fig. 5 lines end, with the error it
+    # stopped at (in a sequence the next skill may already be the active one on the same tick)
+    exits = [{"skill": leaf.name, "status": leaf.executions[-1].status,
+              **_funnel_state(leaf, leaf.controller.error_vector)}
+             for leaf in builder.leaves if isinstance(leaf, FunnelLeaf) and leaf.controller is not None
+             and leaf.executions and leaf.executions[-1].end_tick == tick
+             and leaf.controller.error_vector is not None]
+    if exits:
+        record["exits"] = exits
     return record
+
+
+def _funnel_state(leaf: FunnelLeaf, error: np.ndarray) -> dict[str, Any]:
+    """A funnel's error (its last tick's), Δs and target on its target dimensions (normalised), given an
+    error vector."""
+    c = leaf.controller
+    assert c is not None
+    dims, target_n = leaf.skill.target_dims, c.target_normalised
+    return {"error": round(c.error, 6), "threshold": leaf.skill.threshold, "jacobians": c.jacobians_used,
+            "deformation": {d: round(float(v), 6) for d, v in zip(dims, error + target_n, strict=True)},
+            "target": {d: round(float(v), 6) for d, v in zip(dims, target_n, strict=True)}}
 
 
 def _delta(run: Execution) -> dict[str, Any] | None:

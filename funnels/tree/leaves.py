@@ -28,6 +28,7 @@ class Execution:
     name: str
     kind: str
     start_tick: int = 0
+    end_tick: int | None = None  # the tick it finished on
     status: str = "RUNNING"
     reason: str = ""
     ticks: int = 0
@@ -64,7 +65,7 @@ class RigLeaf(py_trees.behaviour.Behaviour):
         if not self.executions or self.executions[-1].ended:
             return
         run = self.executions[-1]
-        run.ended = True
+        run.ended, run.end_tick = True, self.rig.clock
         run.end_pose = self.rig.object_pose() if self.rig.object_pose else None
         if self.rig.true_contacts:
             run.contacts_after = {k: round(v, 3) for k, v in sorted(self.rig.true_contacts().items())}
