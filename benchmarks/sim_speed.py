@@ -1,7 +1,7 @@
 """Real-time factor of the cube scene: the cube held, all 16 actuators active and moving.
 
 Prints one JSON line. Options override the spec's integration settings, to compare them:
-    python benchmarks/sim_speed.py [--hz 240] [--iterations 20] [--seconds 10] [--world-scale 20] [--hand v2.3]
+    python benchmarks/sim_speed.py [--hz 240] [--iterations 20] [--seconds 10] [--world-scale 20] [--hand v4]
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ def main() -> None:
     parser.add_argument("--world-scale", type=float, default=1.0, help="PyBullet's lengths this many times the hand's")
     parser.add_argument("--hand", choices=sorted(HANDS), default=DEFAULT_HAND_NAME, help="which of hand.spec.HANDS")
     args = parser.parse_args()
-    hand = HANDS[args.hand]
+    hand = HANDS[args.hand].spec
     integration = hand.integration
     scale = (integration.physics_hz / args.hz) ** 2  # keep h·ω_max constant
     spec = replace(hand, integration=replace(

@@ -141,7 +141,7 @@ def main() -> None:
                              f"{SAMPLE_S * 1000:.0f} ms for 0.25 s, as fractions of its settled change (repeatable)")
     args = parser.parse_args()
 
-    hand = HANDS[args.hand]
+    hand = HANDS[args.hand].spec
     if args.twist_stiffness is not None:
         hand = hand.with_soft_chains(twist_stiffness_nm_per_rad=args.twist_stiffness)
     if args.metacarpal_mm:

@@ -21,7 +21,7 @@ from funnels.interrupt import Sigint
 from funnels.plant import PlantFault
 from funnels.tree.build import describe_tree
 from funnels.tree.loader import SequenceError, load_sequence
-from funnels.tree.status import RunLog, render_tree
+from funnels.tree.status import RunLog, render_tree, tick_view
 
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 # funnels.experiments.EXPERIMENTS and the two that run otherwise (a test holds them equal); named
@@ -315,10 +315,8 @@ def cmd_inspect(args: argparse.Namespace) -> int:
             last = log.ticks[-1]["tick"] if log.ticks else 0
             print(f"{args.log}: no tick {args.tick} (the run has ticks 1..{last})", file=sys.stderr)
             return EXIT_BAD_INPUT
-        print(f"tick {args.tick}\n" + render_tree(log.nodes, states))
         record = next(t for t in log.ticks if t["tick"] == args.tick)
-        for line in funnel_lines(record):
-            print(line)
+        print(tick_view(args.tick, log.nodes, states, record))
         return EXIT_OK
     print(summarise(log))
     return EXIT_OK
@@ -338,20 +336,6 @@ def cmd_plot(args: argparse.Namespace) -> int:
         return EXIT_BAD_INPUT
     print(json.dumps({"png": str(out), "funnels": drawn}))
     return EXIT_OK
-
-
-def funnel_lines(record: dict) -> list[str]:
-    """A tick's funnels: the active one, and any that exited on it, each with its error against its
-    threshold and every target dimension's Δs against its target (normalised)."""
-    states = [(record["active"], "RUNNING", record)] if "error" in record and record.get("active") else []
-    states = [(e["skill"], e["status"], e) for e in record.get("exits", ())] + states
-    lines = []
-    for name, status, state in states:
-        lines.append(f"{name}: {status}, error {state['error']:.4f} / threshold {state['threshold']:g}, "
-                     f"{state['jacobians']} Jacobian(s)" + (" (its exit)" if status != "RUNNING" else ""))
-        lines += [f"  {dim}: Δs {value:+.4f}, target {state['target'][dim]:+.4f}"
-                  for dim, value in state["deformation"].items()]
-    return lines
 
 
 def summarise(log: RunLog) -> str:

@@ -57,6 +57,8 @@ class FunnelSkill:
     target_is_change: bool = False  # `target` is a change of Δs, added to the Δs the controller starts from
     settling: Settling = field(default_factory=Settling)  # when a probe's readings count as settled
     reuse_radius: float = 0.5  # a stored Jacobian is reused only this near (normalised (s, Δs) key distance)
+    step_rule: str = "transpose"  # "transpose" (the paper's), "columns" (column-scaled) or "damped" (least squares)
+    damping: float = 0.1  # the damped rule's λ, as a fraction of J's largest singular value
 
     @property
     def ticks_without_progress(self) -> int:
@@ -72,6 +74,40 @@ def buss_step(J: np.ndarray, e: np.ndarray) -> np.ndarray:
     if denominator <= 1e-300:
         return np.zeros(J.shape[1])
     return -(float(e @ Jg) / denominator) * g
+
+
+def column_scaled_step(J: np.ndarray, e: np.ndarray) -> np.ndarray:
+    """Buss's transpose step on J with every column scaled to unit length, scaled back: each actuator moves by
+    how well it points along the error, not by how strongly it acts. With the plain transpose step an actuator
+    with a column three times another's takes nine times its share (Δa_j ∝ ‖J_j‖²): on the spin the thumb's
+    swing took nearly all of it and the side chambers, weak but the ones that turn the cube, stayed put."""
+    norms = np.linalg.norm(J, axis=0)
+    scale = np.where(norms > 1e-12, 1.0 / np.maximum(norms, 1e-12), 0.0)
+    return scale * buss_step(J * scale, e)
+
+
+def damped_least_squares_step(J: np.ndarray, e: np.ndarray, damping: float) -> np.ndarray:
+    """Δa = −Jᵀ(JJᵀ + λ²I)⁻¹e with λ = damping·σ_max(J) (Wampler; Nakamura and Hanafusa): the Gauss-Newton step,
+    kept short where J is near singular. Unlike the transpose step it corrects every error dimension at once."""
+    sigma = float(np.linalg.norm(J, 2)) if J.size else 0.0
+    if sigma <= 1e-300:
+        return np.zeros(J.shape[1])
+    lam = damping * sigma
+    return -J.T @ np.linalg.solve(J @ J.T + lam**2 * np.eye(J.shape[0]), e)
+
+
+STEP_RULES = ("transpose", "columns", "damped")
+
+
+def step_for(rule: str, J: np.ndarray, e: np.ndarray, damping: float) -> np.ndarray:
+    """The actuation change a step rule takes on Jacobian J for error e (both normalised)."""
+    if rule == "transpose":
+        return buss_step(J, e)
+    if rule == "columns":
+        return column_scaled_step(J, e)
+    if rule == "damped":
+        return damped_least_squares_step(J, e, damping)
+    raise ValueError(f"step rule must be one of {', '.join(STEP_RULES)}, not {rule!r}")
 
 
 MEANINGFUL_GAIN = 0.02  # a reused Jacobian "lowered the error" only if by at least 2 % (not by rounding)
@@ -335,7 +371,7 @@ class FunnelController:
         if self.skill.broyden:
             self._last_step = (a.copy(), ds.copy())
         J = self.deformation.normaliser.difference(self._J)[np.ix_(self._dims, self._cols)]
-        da = limit_step(buss_step(J, e), self._max_step)
+        da = limit_step(step_for(self.skill.step_rule, J, e, self.skill.damping), self._max_step)
         if not np.all(np.isfinite(da)):
             self.fail("non-finite step from the Jacobian; nothing commanded")
             return

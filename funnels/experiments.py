@@ -140,7 +140,7 @@ def judged_by_the_object(controller_status: str, reason: str, delta: dict[str, A
     (an analytic plant) or a demonstrated translation there is nothing to judge by, and the
     controller's status stands.
     """
-    if controller_status != "SUCCESS" or delta is None or demo is None or not demo.translate_m:
+    if controller_status != "SUCCESS" or delta is None or demo is None or not getattr(demo, "translate_m", 0.0):
         return controller_status, reason
     axis = "xyz".index(demo.axis)
     moved = delta["translation_m"][axis] * (1.0 if demo.translate_m > 0 else -1.0)

@@ -17,7 +17,7 @@ from funnels.deformation import FreeMotionModel, Normaliser
 from funnels.plant import linear_plant
 from funnels.task import PlantNames, Task, fingers_of
 from funnels.tree.rig import Rig
-from funnels.tree.schema import Fraction, SceneBase
+from funnels.tree.schema import Demo, Fraction, SceneBase
 
 
 class LinearScene(SceneBase):
@@ -48,8 +48,9 @@ class LinearTask(Task):
         return PlantNames(tuple(scene.actuators), sensors, fingers_of(sensors))
 
     def check(self, scene: LinearScene, skills: Any, names: PlantNames) -> list[tuple[tuple[Any, ...], str]]:
-        return [(("skills", name, "demo"), "a linear scene has no object to demonstrate with: give target")
-                for name, skill in skills.items() if getattr(skill, "demo", None) is not None]
+        return [(("skills", name, "demo"), "a linear scene has no object to demonstrate with: give target, or "
+                 "demonstrate by actuation (drive)")
+                for name, skill in skills.items() if isinstance(getattr(skill, "demo", None), Demo)]
 
     def build_rig(self, scene: LinearScene, seed: int, cache_dir: Path | None, show_progress: bool) -> Rig:
         J = np.array(scene.jacobian, float)

@@ -118,7 +118,7 @@ def main() -> None:
     parser.add_argument("--metacarpal-mm", type=float, default=None,
                         help="the rigid link between the scaffold and the tip, mm (v3: 36, v2.3: 12)")
     args = parser.parse_args()
-    spec = HANDS[args.hand].with_thumb(args.thumb_links, args.thumb_link_mm / 1000 if args.thumb_link_mm else None,
+    spec = HANDS[args.hand].spec.with_thumb(args.thumb_links, args.thumb_link_mm / 1000 if args.thumb_link_mm else None,
                                         args.thumb_back_mm / 1000, args.thumb_stiffness,
                                         args.metacarpal_mm / 1000 if args.metacarpal_mm else None)
     sim = HandSimulation(spec, gravity=False)

@@ -95,12 +95,14 @@ class ThumbSpec:
         BellowsJointSpec("thumb.scaffold.2", axis=(0.0, 0.0, 1.0)),  # swing
         BellowsJointSpec("thumb.scaffold.3", axis=(0.0, 1.0, 0.0)),  # roll
     )
-    metacarpal_length_m: float = 0.012
+    # The rigid link between the scaffold and the soft tip: 36 mm, so that the thumb-tip pad meets every
+    # fingertip pad face to face (the RH3's Kapandji test, `python -m hand.reach`); 12 mm met the little finger's only.
+    metacarpal_length_m: float = 0.036
     metacarpal_width_m: float = 0.020
     tip: SoftChainSpec = field(
         default_factory=lambda: SoftChainSpec(
             name="thumb",
-            mount_xyz=(0.0, 0.012, 0.0),
+            mount_xyz=(0.0, 0.036, 0.0),  # at the metacarpal's end
             mount_rpy=(0.0, 0.0, 0.0),
             compartments=(6,),
             link_length_m=0.011,
@@ -267,47 +269,94 @@ class HandSpec:
         return replace(self, thumb=replace(self.thumb, tip=tip, mount_xyz=(x, y - back_m, z),
                                            metacarpal_length_m=metacarpal))
 
-    def with_thumb_tip_knots(self, twist_nm_per_rad: float, lateral_nm_per_rad: float) -> HandSpec:
-        """A copy whose thumb tip's passive twist and lateral knots have these stiffnesses: a thumb tip
-        reinforced against twisting and bending sideways, to measure it before it is made
-        (docs/experiments.md, "Spin": the soft tip is what lets a pinned cube spring back)."""
-        tip = replace(self.thumb.tip, twist_stiffness_nm_per_rad=twist_nm_per_rad,
-                      lateral_stiffness_nm_per_rad=lateral_nm_per_rad)
-        return replace(self, thumb=replace(self.thumb, tip=tip))
-
-    def with_longer_palm(self, extra_m: float) -> HandSpec:
-        """A copy whose fingers stand `extra_m` further from the thumb on a palm that much longer at each
-        end (the palm stays centred on its frame): room for a cube's diagonal to sweep between the thumb
-        and the finger roots."""
-        fingers = tuple(replace(f, mount_xyz=(f.mount_xyz[0], f.mount_xyz[1] + extra_m, f.mount_xyz[2]))
-                        for f in self.fingers)
-        sx, sy, sz = self.palm_size_m
-        return replace(self, fingers=fingers, palm_size_m=(sx, sy + 2 * extra_m, sz))
-
     def fingerprint(self) -> str:
         """A short hash of every number above: a calibration made for another hand is refused."""
-        numbers = asdict(self)
-        if not numbers["side_bends"]:  # a hand without side chambers keeps the fingerprint it had before v4
-            del numbers["side_bends"]
-        text = json.dumps(numbers, sort_keys=True)
+        text = json.dumps(asdict(self), sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 STRAIN_KINDS = ("proximal", "distal", "twist", "lateral")
 
-HAND_V2_3 = HandSpec()  # the thumb on a 12 mm metacarpal: the hand of sessions 10-14, and of the spin studies
-# Hand v3 (docs/hand.md, "Hand v3"): the same hand with the thumb's rigid metacarpal 36 mm long instead of 12,
-# which opposes every fingertip and, with its own pinch (hand/scenes.py), reads cleanly within a control
-# period. The default since session 15; a sequence chooses v2.3 with `scene.hand: v2.3`.
-HAND_V3 = HAND_V2_3.with_thumb(metacarpal_length_m=0.036)
-# Hand v4 (docs/hand.md, "Hand v4"): v3 with a sideways chamber on the middle and the ring finger, the
-# finger-side actuator that the spin needs (docs/experiments.md, "Spin"). Not the default: every figure of
-# the shift and the sliding is v3's, and a v4 sequence needs its own calibration.
-# Session 19: the side chambers of 0.9 and 1.3 cm² rather than 1.75 (docs/hand.md, "Hand v4"): with 1.75 two of their
-# 0.2 steps jolt the pinched cube so that another finger's twist first moves the wrong way; with these none does, and
-# the turn is found again.
+# ------------------------------------------------------------------------------------------ the hands
+NARROW_PINCH_M = 0.038  # under this width the operator pinches a cube between the thumb and the ring pad alone
+
+
+@dataclass(frozen=True)
+class Pinch:
+    """How the operator pinches a cube on one hand: the actuation for a wide and for a narrow cube (under
+    `NARROW_PINCH_M`), and how much higher than `hand.scenes.PINCH_Z_M` the cube is held: (below this width, this
+    much), in order; 0 for a cube wider than the last."""
+
+    wide: dict[str, float]
+    narrow: dict[str, float]
+    raises_m: tuple[tuple[float, float], ...]
+
+    def actuation(self, width_m: float) -> dict[str, float]:
+        return dict(self.narrow if width_m < NARROW_PINCH_M else self.wide)
+
+    def raise_m(self, width_m: float) -> float:
+        for below_m, raise_m in self.raises_m:
+            if width_m < below_m:
+                return raise_m
+        return 0.0
+
+
+@dataclass(frozen=True)
+class Pass:
+    """How one hand passes the shifted cube to the little finger (`hand.open_loop.replay_shift_and_pass`): the
+    palm bellows' fold, the little finger's curl (proximal, distal) and the swing kept, as a fraction of the
+    shift's."""
+
+    palm: float
+    little: tuple[float, float]
+    swing_ease: float
+
+
+@dataclass(frozen=True)
+class HandVariant:
+    """One hand a sequence may name (`scene.hand`): its body and what the operator and the open-loop paths do
+    with it. A variant that differs from the RH3 says so, and why, in docs/hand.md."""
+
+    name: str
+    summary: str  # one line: what it is
+    spec: HandSpec
+    pinch: Pinch
+    little_pass: Pass
+
+
+# The pinch: the thumb pad on the cube's near face, the middle and ring pads on its far face, the cube held off the
+# palm, higher than the fingers' pads by `raises_m`. Found by random searches judged by the cube and by the clamp's
+# step response (docs/design-notes.md): the wide one is the only one of 40 with no reading reversed and every
+# reading at least 0.90 of its change within a control period; the narrow one (the middle finger standing back,
+# the cube between the thumb and the ring pad) shifts and passes every width from 2.8 to 3.75 cm.
+V3_PINCH = Pinch(
+    wide={"middle.proximal": 0.813, "middle.distal": 0.135, "ring.proximal": 0.791, "ring.distal": 0.144,
+          "thumb.tip": 0.127, "thumb.scaffold.1": 0.427},
+    narrow={"middle.proximal": 0.51, "middle.distal": 0.15, "ring.proximal": 0.829, "ring.distal": 0.095,
+            "thumb.tip": 0.128, "thumb.scaffold.1": 0.472},
+    raises_m=((NARROW_PINCH_M, 0.0215), (float("inf"), 0.0257)),
+)
+V3_PASS = Pass(palm=0.52, little=(0.683, 0.054), swing_ease=0.78)
+HAND_V3 = HandSpec()
+# v3 with a sideways chamber on the middle and the ring finger: the finger-side half of the couple that turns
+# the pinched cube about the palm normal (the thumb's swing is the other half). 0.9 and 1.3 cm² rather than
+# 1.75: with 1.75 two of their 0.2 steps jolt the pinched cube so that another finger's twist first moves the
+# wrong way. Its vented side chambers stiffen the fingers sideways, so it passes the cube its own way.
 HAND_V4 = replace(HAND_V3, side_bends=(SideBendSpec("middle.side", "middle", area_m2=0.9e-4),
                                        SideBendSpec("ring.side", "ring", area_m2=1.3e-4)))
-HANDS: dict[str, HandSpec] = {"v2.3": HAND_V2_3, "v3": HAND_V3, "v4": HAND_V4}
+V4_PASS = Pass(palm=0.322, little=(0.673, 0.082), swing_ease=0.43)
+# v4 with pads as soft as silicone: contact stiffness 1000 N/m instead of 1e4 (1 N indents a pad about 1 mm, not
+# 0.1 mm), damping at the same ratio (6.32 N·s/m). The real pads deform where rigid links cannot; with them the
+# turned cube is shifted on, where on v4 every shift of a turned cube lets it go or tips it (docs/hand.md).
+HAND_V5 = replace(HAND_V4, materials=replace(Materials(), contact_stiffness_n_per_m=1000.0,
+                                             contact_damping_ns_per_m=6.32))
+HANDS: dict[str, HandVariant] = {
+    "v3": HandVariant("v3", "the RBO Hand 3's layout: 16 actuators, a 36 mm thumb metacarpal", HAND_V3, V3_PINCH,
+                      V3_PASS),
+    "v4": HandVariant("v4", "v3 with side chambers on the middle and ring fingers (the spin's couple)", HAND_V4,
+                      V3_PINCH, V4_PASS),
+    "v5": HandVariant("v5", "v4 with pads as soft as silicone (contact stiffness 1000 N/m)", HAND_V5, V3_PINCH,
+                      V4_PASS),
+}
 DEFAULT_HAND_NAME = "v3"
-DEFAULT_HAND = HANDS[DEFAULT_HAND_NAME]
+DEFAULT_HAND = HANDS[DEFAULT_HAND_NAME].spec

@@ -57,9 +57,9 @@ class CubeScene(SceneBase):
                                             "fingertips")
     initial_actuation: dict[str, Fraction] | None = Field(None, description="the inflation the grasp is formed "
                                                           "with (default: the grasp's own)")
-    hand: Literal["v2.3", "v3", "v4"] = Field(DEFAULT_HAND_NAME, description="the simulated hand: v3 (a 36 mm "
-                                              "thumb metacarpal and its own pinch), v4 (v3 with side chambers on "
-                                              "middle and ring) or v2.3 (12 mm; docs/hand.md)")
+    hand: Literal[tuple(HANDS)] = Field(  # type: ignore[valid-type]  # the registry's names, as an enum
+        DEFAULT_HAND_NAME, description="the simulated hand (docs/hand.md): "
+        + "; ".join(f"{v.name}, {v.summary}" for v in HANDS.values()))
 
 
 class TableScene(SceneBase):
@@ -135,7 +135,7 @@ class CubeTask(Task):
     can_render = True
 
     def names(self, scene: CubeScene) -> PlantNames:
-        return _hand_names(arm=False, hand=HANDS[scene.hand])
+        return _hand_names(arm=False, hand=HANDS[scene.hand].spec)
 
     def check(self, scene: CubeScene, skills: Any, names: PlantNames) -> list[tuple[tuple[Any, ...], str]]:
         errors = _unknown_actuators(scene.disabled_actuators, ("scene", "disabled_actuators"), names)
@@ -155,7 +155,7 @@ class CubeTask(Task):
             disabled_actuators=tuple(scene.disabled_actuators), cube_offset_m=tuple(float(v) for v in offset),
             cube_yaw_deg=scene.cube_yaw_deg, sensor_noise_std=scene.sensor_noise_std, grasp=scene.grasp,
             initial_actuation=dict(scene.initial_actuation) if scene.initial_actuation else None, hand=scene.hand)
-        free = calibrate_hand(HANDS[scene.hand], cache_dir=cache_dir, show_progress=show_progress)
+        free = calibrate_hand(HANDS[scene.hand].spec, cache_dir=cache_dir, show_progress=show_progress)
         sim = Simulation(config, seed=seed)
         normaliser, empirical = _normalisers(sim, free)
         drop = DropStats(lambda: sim.object_world_position(CUBE)[2])

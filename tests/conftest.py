@@ -19,3 +19,11 @@ def calibration_cache(tmp_path_factory) -> Path:
     cache = tmp_path_factory.mktemp("calibration")
     calibrate_hand(cache_dir=cache, show_progress=False)
     return cache
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """A test that calibrates the simulated hand (it asks for `calibration_cache`) runs physics: it is `sim`,
+    as is every test of a module marked so. `pytest -m "not sim"` runs the rest, the unit tests, in seconds."""
+    for item in items:
+        if "calibration_cache" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.sim)

@@ -2,10 +2,13 @@
 
 from pathlib import Path
 
-import ray  # the `cluster` extra, which the README's test line and .ci/run install
+import pytest
 
 from funnels.cli import main
 from funnels.cluster import JobError, map_on_ray, pack, unpack
+
+# the `cluster` extra, which the README's test line and .ci/run install; without it these tests cannot run
+ray = pytest.importorskip("ray", reason="Ray is not installed: pip install -e '.[cluster]' runs these tests")
 
 ROOT = Path(__file__).resolve().parents[1]
 

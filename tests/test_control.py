@@ -242,6 +242,7 @@ def test_memory_round_trip_returns_the_same_neighbours_and_refuses_a_truncated_f
     path.write_bytes(data[: len(data) // 2])
     with pytest.raises(ModelFileError, match="not a readable"):
         FunnelMemory.load(path)
+    path.unlink()  # a damaged file is not recognisably ours: a save never replaces it
     with pytest.raises(ModelFileError, match="other sensors"):
         memory.save(path)
         FunnelMemory.load(path, sensors[:5], actuators)

@@ -5,22 +5,21 @@ by its pose, not when the controller's own error went to zero.
 """
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from funnels.controller import Deformation, FunnelController, FunnelSkill, Status
-from funnels.deformation import Normaliser
-from funnels.demo import target_from_demonstration
 from funnels.memory import FunnelMemory
 from funnels.tree.executor import RunOptions, run_sequence
 from funnels.tree.loader import load_sequence
-from hand.demonstrator import Demonstration, demonstrate
 from hand.free_motion import calibrate_hand, free_groups, free_motion_samples_at_once
-from hand.scenes import CUBE, CubeScene
+from hand.scenes import CubeScene
 from hand.sensors import nominal_ranges
-from hand.spec import DEFAULT_HAND
+from hand.spec import DEFAULT_HAND, HANDS, Pinch
+
+pytestmark = pytest.mark.sim  # every test here runs the simulated hand
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIFT_ACTUATORS = ("thumb.tip", "thumb.scaffold.1", "thumb.scaffold.2", "thumb.scaffold.3",
@@ -66,7 +65,7 @@ def test_free_model_is_within_2_percent_of_span_on_its_grid_and_in_the_vented_co
     assert max(worst.values()) < 0.02, worst
 
 
-@pytest.mark.parametrize("name", ["shift.yaml", "cube_reconfiguration.yaml", "shift_palm.yaml"])
+@pytest.mark.parametrize("name", ["shift.yaml", "cube_reconfiguration.yaml"])
 def test_the_contact_the_hand_senses_is_the_simulators_in_every_grasp_the_sequences_use(name, calibration_cache):
     from funnels.tree.rig import build_rig
 
@@ -195,7 +194,6 @@ def test_a_stored_target_is_demonstrated_again_when_its_demonstration_changed_an
     The memory now keeps what each target was demonstrated with: another demonstration, or the same scene
     formed with another grasp, is recorded again, with the stored Jacobians kept; another scene keeps the
     target, since a learnt funnel is meant to generalise to it."""
-    import hand.scenes as scenes
 
     lines: list[str] = []
     first = _clamp_only(tmp_path, calibration_cache, echo=lines.append)
@@ -218,9 +216,9 @@ def test_a_stored_target_is_demonstrated_again_when_its_demonstration_changed_an
     np.testing.assert_array_equal(FunnelMemory.load(path).targets["clamp"], pushed_half.targets["clamp"])
     assert third["skills"][0]["memory"]["demonstrated_with"]["scene"]["cube_width_m"] == 0.045
     lines.clear()
-    pinch = scenes.PINCHES["v3"]
-    monkeypatch.setitem(scenes.PINCHES, "v3", scenes.Pinch({**pinch.wide, "thumb.tip": 0.15}, pinch.narrow,
-                                                           pinch.raises_m))  # the hand's pinch formed again
+    pinch = HANDS["v3"].pinch
+    formed_again = Pinch({**pinch.wide, "thumb.tip": 0.15}, pinch.narrow, pinch.raises_m)  # the hand's pinch changed
+    monkeypatch.setitem(HANDS, "v3", replace(HANDS["v3"], pinch=formed_again))
     fourth = _clamp_only(tmp_path, calibration_cache, softer, echo=lines.append)
     assert fourth["demonstrations_recorded"] == ["clamp"]
     assert any("another grasp" in line and "thumb.tip 0.127 → 0.15" in line for line in lines), lines
@@ -249,32 +247,6 @@ def test_the_sequences_gait_passes_a_narrow_cube_to_the_little_finger_without_tu
         assert abs(gait["object_delta"]["yaw_deg"]) < 10 and gait["object_delta"]["tilt_deg"] < 10, gait["object_delta"]
     finally:
         rig.close()
-
-
-@pytest.mark.xfail(strict=True, reason=(
-    "known defect: in the palm grasp (the cube on the palm, wrapped by middle and ring) the thumb's swing turns "
-    "or tips the cube instead of translating it, and the controller reaches Δs near the target with the cube "
-    "moved the wrong way; see docs/experiments.md"))
-def test_demonstrated_shift_in_the_palm_grasp(free):
-    scene = CubeScene()
-    held = scene.actuation()
-    readings = demonstrate(scene, CUBE, Demonstration(translate_m=0.01, axis="x"))
-    target = target_from_demonstration(readings, held, free)
-    scene.close()
-    ranges = nominal_ranges(DEFAULT_HAND, CubeScene().model)
-    normaliser = Normaliser(-ranges / 2, ranges / 2)
-    rows = [DEFAULT_HAND.sensors.index(d) for d in RING]
-    skill = FunnelSkill("shift", RING, SHIFT_ACTUATORS, target[rows], threshold=0.008, max_ticks=300)
-    scene = CubeScene()
-    memory = FunnelMemory(scene.sensors, scene.actuators, normaliser)
-    controller = FunnelController(scene, skill, Deformation(free, normaliser), memory)
-    while controller.tick() is Status.RUNNING:
-        scene.advance(0.2)
-    assert controller.status is Status.SUCCESS, controller.reason
-    assert controller.jacobians_used <= 5
-    moved = scene.cube_pose().position_m - scene.start_pose.position_m
-    assert moved[0] >= 0.005, moved
-    assert moved[2] > -0.01  # never dropped
 
 
 def test_a_push_the_narrow_pinch_gives_way_to_fails_the_run_naming_the_field_to_change(calibration_cache, tmp_path):

@@ -11,15 +11,15 @@ from funnels.plant import Plant, PlantFault
 from hand.demonstrator import Demonstration, demonstrate
 from hand.scenes import (
     CUBE,
-    NARROW_PINCH_M,
-    PLASTIC_DENSITY_KG_M3,
     CubeScene,
     CubeSceneConfig,
     initial_actuation_vector,
 )
 from hand.sensors import nominal_ranges
 from hand.simulation import HandSimulation
-from hand.spec import DEFAULT_HAND, DEFAULT_HAND_NAME
+from hand.spec import DEFAULT_HAND, DEFAULT_HAND_NAME, NARROW_PINCH_M
+
+pytestmark = pytest.mark.sim  # every test here runs the simulated hand
 
 FINGERS = ("index", "middle", "ring", "little", "thumb")
 
@@ -333,21 +333,6 @@ def test_free_motion_lanes_follow_the_kinematic_tree_and_sampling_them_at_once_i
         assert moved.max() > 0.1  # the group really moved its sensors
 
 
-def test_where_the_swing_alone_tips_the_cube_over_a_little_roll_first_shifts_it():
-    """Hand v2.3, a 2.8 cm cube at 270°: no swing alone shifts it 1 cm under 15° of tilt; rolled 0.05 first,
-    one does, and the pass then puts it on the little finger. Judged by the cube, as item 5 asks. (Hand v3's
-    narrow pinch needs no roll there: the swing alone shifts it, and `find_shift_path` keeps that path.)"""
-    from hand.open_loop import find_shift, find_shift_path, replay_shift_and_pass
-
-    assert find_shift(0.028, 270.0, hand="v2.3") is None
-    found = find_shift_path(0.028, 270.0, hand="v2.3")
-    assert found is not None and found[1] > 0.0, found
-    result = replay_shift_and_pass(0.028, found[0], 270.0, roll=found[1], hand="v2.3")
-    shift, passed = result["shift"], result["pass"]
-    assert shift["succeeded"] and shift["dx_mm"] >= 10.0 and shift["tilt_deg"] < 15.0, shift
-    assert passed["succeeded"] and "little" in passed["contacts_n"] and "ring" not in passed["contacts_n"], passed
-
-
 @pytest.mark.parametrize("width_m", [0.028, 0.03, 0.034, 0.045, 0.06])
 def test_an_open_loop_swing_shifts_the_pinched_cube_a_centimetre_and_the_gait_passes_it_to_the_little_finger(width_m):
     """Issue 14, item 5 (b)-(d): the plant can do what the shift and gait funnels must learn, at the paper's
@@ -364,63 +349,6 @@ def test_an_open_loop_swing_shifts_the_pinched_cube_a_centimetre_and_the_gait_pa
     # after the ring finger deflates the cube rests on the little finger, off the ring finger, not dropped
     assert "little" in passed["contacts_n"] and "ring" not in passed["contacts_n"], passed
     assert passed["held"] and passed["dz_mm"] > -10.0 and passed["tilt_deg"] < 15.0
-
-
-def test_the_thumbs_push_turns_the_pinched_cube_about_the_far_pads_not_about_its_centre():
-    """Why item 5 (a) is not met (docs/experiments.md, `scripts/spin_couples.py`): the swing turns the
-    pinched cube counter-clockwise, but about the ring pad, so its centre travels with the turn; and
-    the spin's criteria judge a turn that leaves the cube where it was."""
-    from hand.open_loop import CubeMotion
-    from hand.spin_probes import Couple, spun, try_couple
-
-    path = try_couple(Couple([{"thumb.scaffold.2": 0.2}, {"thumb.scaffold.2": 0.4}]), dwell_s=1.0)
-    (_, small), (_, large) = path
-    assert small.held and large.held
-    assert 0.0 < small.yaw_deg < large.yaw_deg  # counter-clockwise, more with more swing
-    assert large.dx_m > 0.008 and large.dx_m > small.dx_m  # carried towards the little finger as it turns
-    assert not spun(large)
-    turned = CubeMotion(0.002, -0.003, 0.0, 88.0, 4.0, {"thumb": 1.0, "middle": 0.5})
-    assert spun(turned)
-    assert not spun(CubeMotion(0.012, 0.0, 0.0, 88.0, 4.0, {"thumb": 1.0, "middle": 0.5}))  # drifted a centimetre
-    assert not spun(CubeMotion(0.0, 0.0, 0.0, 88.0, 12.0, {"thumb": 1.0, "middle": 0.5}))  # tilted
-    assert not spun(CubeMotion(0.0, 0.0, 0.0, 88.0, 4.0, {"middle": 0.5}))  # let go by the thumb
-
-
-def test_even_an_ideal_couple_cannot_leave_the_pinched_cube_turned_90_degrees_and_untilted():
-    """Why the spin needs a change to the grasp, not another actuator (`scripts/spin_ideal_couple.py`):
-    a pure torque about the palm normal, with no push, turns the pinched cube past the diagonal, but
-    the thumb meets it near its top edge and the fingers along their height, so the turn tips it; and
-    once the couple is gone it is neither at 90° nor flat. A hand change that lifts this wall fails here."""
-    from hand.spin_probes import ideal_couple
-
-    for torque in (0.1, 0.2):
-        outcome = ideal_couple(torque)
-        assert outcome.peak_yaw_deg > 45.0, outcome  # strong enough to pass the diagonal
-        assert outcome.held.tilt_deg > 15.0, outcome  # but the turn tips the cube out of the palm's plane
-        assert not outcome.spun_and_kept, outcome
-
-
-def test_a_turn_imposed_on_the_pinched_cube_tips_it_through_the_twist_knots_and_does_not_stay():
-    """The converse of the ideal couple (`scripts/spin_prescribed_turn.py`): the cube's yaw is made to
-    follow 0 → 45° → 90°, and the grasp decides the rest. The pads stuck to the cube follow it
-    sideways on their twist knots, which also lift a curled pad, so the turn tips the cube; stiffer
-    knots tip it less (they carry it sideways instead). Let go at 90°, it is not left turned and flat."""
-    from hand.spin_probes import prescribed_turn
-
-    turn = prescribed_turn()
-    assert turn.at[45.0].held and abs(turn.at[45.0].yaw_deg - 45.0) < 5.0, turn  # the servo did turn it
-    assert turn.at[45.0].tilt_deg > 10.0 and turn.at[90.0].tilt_deg > 15.0, turn
-    # contact by contact: the middle pad, above the cube's centre, drags its side down by more than the
-    # cube weighs, sliding at its friction limit (combined 3.6) while it presses with a third of that
-    middle = turn.grips[45.0]["middle"]
-    weight_n = PLASTIC_DENSITY_KG_M3 * 0.045**3 * 9.81
-    assert middle["at_mm"][2] > 10.0 and middle["friction_n"][2] < -weight_n, middle
-    assert abs(middle["friction_n"][2]) > 2.0 * middle["n"], middle
-    assert not turn.spun_and_kept, turn
-    from hand.spin_probes import STUDIED_HAND
-
-    stiff = STUDIED_HAND.with_soft_chains(twist_stiffness_nm_per_rad=1.0)  # v2.3's, as the turn above
-    assert prescribed_turn((45.0,), spec=stiff).at[45.0].tilt_deg < turn.at[45.0].tilt_deg - 5.0
 
 
 @pytest.mark.parametrize("finger", ["index", "middle", "ring", "little"])
@@ -468,71 +396,42 @@ def test_another_thumb_is_a_copy_with_that_many_tip_joints_its_base_nearer_the_w
     assert longer.fingerprint() != DEFAULT_HAND.fingerprint() and DEFAULT_HAND.thumb.tip.compartments == (6,)
 
 
-def test_a_longer_metacarpal_carries_the_same_tip_further_out_and_opposes_the_index_finger():
-    """`with_thumb(metacarpal_length_m=)` (`python -m hand.reach --metacarpal-mm`, docs/hand.md "Thumb
-    opposition"): the tip is v2.3's own, 24 mm further along the thumb's axis (that is hand v3); with it the
-    thumb-tip pad meets the index pad face to face, which v2.3's 12 mm metacarpal does not (14 mm short)."""
-    from hand.reach import OPPOSED, thumb_reach
-    from hand.spec import HANDS
-
-    short = HANDS["v2.3"]
-    longer = short.with_thumb(metacarpal_length_m=0.036)
-    assert longer.fingerprint() == HANDS["v3"].fingerprint() == DEFAULT_HAND.fingerprint()
-    assert longer.thumb.tip.compartments == short.thumb.tip.compartments
-    assert short.with_thumb().fingerprint() == short.fingerprint()  # no change, no other hand
-    reaches, bases = {}, {}
-    for name, spec in (("hand", short), ("longer", longer)):
-        sim = HandSimulation(spec, gravity=False)
-        try:
-            c, links = sim.client, range(sim.client.getNumJoints(sim.hand))
-            first = next(i for i in links if c.getJointInfo(sim.hand, i)[12] == b"thumb.lateral.1")  # the tip's base
-            bases[name] = np.array(c.getLinkState(sim.hand, first, computeForwardKinematics=True)[4])
-            reaches[name] = thumb_reach(sim, "index")
-        finally:
-            sim.close()
-    assert np.linalg.norm(bases["longer"] - bases["hand"]) == pytest.approx(0.024, abs=1e-6)
-    assert reaches["longer"].distance_m < 0.002 and reaches["longer"].facing < OPPOSED, reaches["longer"]
-    assert reaches["hand"].distance_m > 0.01, reaches["hand"]
-
-
-def test_the_hand_is_v3_and_scene_hand_runs_v2_3_in_its_own_pinch(calibration_cache, capsys):
-    """Hand v3 (docs/hand.md) is the default: the 36 mm metacarpal and v3's pinch. `scene.hand: v2.3` builds the
-    rig on v2.3's spec, whose free model is its own, and forms v2.3's pinch; both hold the 4.5 cm cube between
-    the thumb and the middle and ring pads, and on both the swing shifts it and the hand's pass passes it."""
+def test_the_registry_holds_the_hands_a_sequence_may_name_and_the_bare_spec_is_the_default_hand(calibration_cache,
+                                                                                                  capsys):
+    """One registry (`hand.spec.HANDS`): each variant owns its spec, pinch and pass, `scene.hand` takes exactly its
+    names, and `HandSpec()` builds the default hand, v3. `scene.hand: v4` forms v3's pinch on v4's body, its side
+    chambers vented; an unknown name is a validation error naming the field."""
     from funnels.cli import main
-    from hand.open_loop import find_shift, replay_shift_and_pass
-    from hand.scenes import PINCH_GRASP, V3_PINCH_GRASP
-    from hand.spec import DEFAULT_HAND_NAME, HANDS
+    from funnels.tree.loader import SequenceError, load_sequence
+    from hand.spec import DEFAULT_HAND_NAME, HANDS, HandSpec
 
-    assert DEFAULT_HAND_NAME == "v3" and HANDS["v3"] is DEFAULT_HAND
+    assert DEFAULT_HAND_NAME == "v3" and HANDS["v3"].spec == HandSpec() == DEFAULT_HAND
     assert DEFAULT_HAND.thumb.metacarpal_length_m == pytest.approx(0.036)
-    assert HANDS["v2.3"].fingerprint() != DEFAULT_HAND.fingerprint()
-    assert HANDS["v2.3"].thumb.metacarpal_length_m == pytest.approx(0.012)
-    shift = str(Path(__file__).parents[1] / "sequences" / "shift.yaml")
-    for hand, pinch in (("v3", V3_PINCH_GRASP), ("v2.3", PINCH_GRASP)):
-        assert main(["scene", shift, "--hold-s", "2", "--cache", str(calibration_cache),
-                     "--set", f"scene.hand={hand}"]) == 0
-        summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-        assert summary["held"] and summary["actuation"] == pinch, summary
-        assert {"thumb", "ring", "middle"} <= set(summary["contacts_n"]), summary
-        swing = find_shift(0.045, hand=hand)  # item 5 (b) and (c) on each, by the cube
-        assert swing is not None
-        result = replay_shift_and_pass(0.045, swing, hand=hand)
-        assert result["shift"]["dx_mm"] >= 10.0 and result["pass"]["succeeded"], (hand, result)
+    assert all(name == variant.name for name, variant in HANDS.items())
+    assert len({v.spec.fingerprint() for v in HANDS.values()}) == len(HANDS)  # each hand its own calibration
+    shift = Path(__file__).parents[1] / "sequences" / "shift.yaml"
+    for name in HANDS:
+        assert load_sequence(shift, [f"scene.hand={name}"]).head.scene.hand == name
+    with pytest.raises(SequenceError, match=r"scene\.hand"):
+        load_sequence(shift, ["scene.hand=v2.3"])  # a retired hand
+    cache = str(calibration_cache)
+    assert main(["scene", str(shift), "--hold-s", "2", "--cache", cache, "--set", "scene.hand=v4"]) == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert summary["held"] and summary["actuation"] == HANDS["v3"].pinch.wide, summary
+    assert {"thumb", "ring", "middle"} <= set(summary["contacts_n"]), summary
 
 
 @pytest.mark.parametrize(("width_m", "inclination"), [(0.028, 270.0), (0.036, 90.0)])
 def test_hand_v3s_narrow_pinch_holds_a_narrow_cube_and_the_swing_and_its_pass_move_it(width_m, inclination):
-    """Hand v3's own narrow pinch (`V3_NARROW_PINCH_GRASP`, 21.5 mm higher than a wide cube): v2.3's narrow settings
-    on v3 put the thumb on the cube's top edge, and no swing then shifted and passed a 2.8 cm cube. In v3's, the
-    cube holds between the thumb and the ring pad (the middle finger stands back), a swing shifts it 1 cm and v3's
-    pass (`PASSES["v3"]`) leaves it on the little finger, untilted: item 5 (d) on v3, judged by the cube."""
-    from hand.open_loop import PASSES, find_shift, replay_shift_and_pass
-    from hand.scenes import V3_NARROW_PINCH_GRASP, grasp_actuation, pinch_raise_m
+    """Hand v3's narrow pinch (21.5 mm higher than a wide cube): the cube holds between the thumb and the ring pad
+    (the middle finger stands back), a swing shifts it 1 cm and v3's pass leaves it on the little finger,
+    untilted, judged by the cube."""
+    from hand.open_loop import find_shift, replay_shift_and_pass
+    from hand.scenes import grasp_actuation, pinch_raise_m
+    from hand.spec import HANDS
 
-    assert grasp_actuation("pinch", width_m, "v3") == V3_NARROW_PINCH_GRASP
+    assert grasp_actuation("pinch", width_m, "v3") == HANDS["v3"].pinch.narrow
     assert pinch_raise_m(width_m, "v3") == pytest.approx(0.0215) and pinch_raise_m(0.045, "v3") == pytest.approx(0.0257)
-    assert PASSES["v3"] != PASSES["v2.3"]
     _holds(width_m, inclination, 0.003, hand="v3")
     swing = find_shift(width_m, hand="v3")
     assert swing is not None and 0.0 < swing <= 0.6
@@ -544,21 +443,18 @@ def test_hand_v3s_narrow_pinch_holds_a_narrow_cube_and_the_swing_and_its_pass_mo
 
 
 def test_a_world_twenty_times_larger_holds_the_same_hand_in_the_same_poses():
-    """`world_scale` (SoMo's way, issue 14 item 1): lengths ×20 in PyBullet, forces ×20, torques and inertias
-    ×400. Free motion is then the same to rounding, and the pinch forms where it does at 1, with the same
-    forces, read back in the hand's units. Measured on hand v2.3, whose pinch presses every pad with 0.4 N or
-    more; in v3's the middle pad's 0.45 N at 1 is 0.52 N at 20 and the ring's 0.44 N is 0.37 N (16 and 15 % apart; the
-    thumb's the same)."""
-    from hand.spec import HANDS
-
+    """`world_scale` (SoMo's way): lengths ×20 in PyBullet, forces ×20, torques and inertias ×400. Free motion is
+    then the same to rounding, and the pinch forms where it does at 1, with the same forces to within a fifth,
+    read back in the hand's units (the middle pad's 0.45 N at 1 is 0.52 N at 20, the ring's 0.44 N 0.37 N: 16 and
+    15 % apart; the thumb's the same): the contact solver's answer depends on the scale, not the hand's physics."""
     readings, held = {}, {}
     for scale in (1.0, 20.0):
-        sim = HandSimulation(HANDS["v2.3"], world_scale=scale)
+        sim = HandSimulation(DEFAULT_HAND, world_scale=scale)
         sim.command(np.full(len(sim.actuators), 0.3))
         sim.advance(1.0)
         readings[scale] = sim.read()
         sim.close()
-        scene = CubeScene(CubeSceneConfig(grasp="pinch", hand="v2.3"), world_scale=scale)
+        scene = CubeScene(CubeSceneConfig(grasp="pinch"), world_scale=scale)
         start = scene.cube_pose().position_m
         scene.advance(1.0)
         held[scale] = (start, scene.cube_pose().position_m, scene.contacts(CUBE), scene.wrist_wrench())
@@ -569,6 +465,6 @@ def test_a_world_twenty_times_larger_holds_the_same_hand_in_the_same_poses():
     assert np.linalg.norm(end20 - start20) < 0.0005 and np.linalg.norm(end1 - start1) < 0.0005  # and held
     assert set(contacts20) == set(contacts1) == {"thumb", "middle", "ring"}
     for finger, force in contacts1.items():
-        assert abs(contacts20[finger] - force) < 0.1 * force, (contacts1, contacts20)
+        assert abs(contacts20[finger] - force) < 0.2 * force, (contacts1, contacts20)
     # the wrist carries the hand's and the cube's weight in newtons, not 20 times it
     assert abs(wrench20[2] - wrench1[2]) < 0.01 * abs(wrench1[2]), (wrench1, wrench20)

@@ -1,5 +1,6 @@
 """Hand v4's side chambers and the open-loop 90° turn they make possible (issue 14, item 5 (a))."""
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -10,9 +11,11 @@ from hand.scenes import CubeScene, CubeSceneConfig
 from hand.simulation import HandSimulation
 from hand.spec import HANDS
 
+pytestmark = pytest.mark.sim  # every test here runs the simulated hand
+
 
 def test_a_side_chamber_moves_its_fingers_pad_towards_the_index_finger_and_no_other_pad():
-    sim = HandSimulation(HANDS["v4"], gravity=False)
+    sim = HandSimulation(HANDS["v4"].spec, gravity=False)
     try:
         pads, actuators = PadKinematics(sim), sim.actuators
         vented = np.zeros(len(actuators))
@@ -118,7 +121,7 @@ def test_v4_shifts_the_papers_narrowest_and_widest_cube_and_its_own_pass_hands_i
     """Items 5 (b)-(d) on hand v4, judged by the cube: a swing shifts the cube 1 cm towards the little finger, and v4's
     pass (`PASSES["v4"]`) leaves it on the little finger, off the ring, untilted. v3's pass, which v4 used until its
     side chambers were made smaller (session 19), tips the 2.8 cm cube on v4."""
-    from hand.open_loop import PASSES, find_shift, replay_shift_and_pass
+    from hand.open_loop import find_shift, replay_shift_and_pass
 
     swing = find_shift(width_m, hand="v4")
     assert swing is not None and 0.0 < swing <= 0.6
@@ -128,8 +131,8 @@ def test_v4_shifts_the_papers_narrowest_and_widest_cube_and_its_own_pass_hands_i
     assert passed["succeeded"] and "little" in passed["contacts_n"] and "ring" not in passed["contacts_n"], passed
     assert passed["tilt_deg"] < 10.0 and passed["dz_mm"] > -10.0, passed
     if width_m < 0.03:
-        assert PASSES["v4"] != PASSES["v3"]
-        monkeypatch.setitem(PASSES, "v4", PASSES["v3"])
+        assert HANDS["v4"].little_pass != HANDS["v3"].little_pass
+        monkeypatch.setitem(HANDS, "v4", replace(HANDS["v4"], little_pass=HANDS["v3"].little_pass))
         borrowed = replay_shift_and_pass(width_m, swing, hand="v4")["pass"]
         assert not borrowed["succeeded"] and borrowed["tilt_deg"] > 15.0, borrowed
 

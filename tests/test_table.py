@@ -7,6 +7,8 @@ import pytest
 
 from funnels.experiments import run_table_sliding
 
+pytestmark = pytest.mark.sim  # every test here runs the simulated hand
+
 ROOT = Path(__file__).resolve().parents[1]
 
 

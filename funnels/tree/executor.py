@@ -26,7 +26,7 @@ import py_trees
 from py_trees.common import Status
 
 from funnels.deformation import ModelFileError
-from funnels.demo import target_from_demonstration
+from funnels.demo import run_actuation_demo, target_from_demonstration
 from funnels.files import ForeignFileError, atomic_write_text, npz_of_kind, refuse_foreign
 from funnels.images import annotate, save_gif
 from funnels.memory import KIND as MEMORY_KIND
@@ -36,8 +36,8 @@ from funnels.tree.build import TreeBuilder, funnel_skill, ordered_nodes, skills_
 from funnels.tree.leaves import Execution, FunnelLeaf
 from funnels.tree.loader import Sequence
 from funnels.tree.rig import Rig, build_rig, turn_figures_deg
-from funnels.tree.schema import FunnelSpec
-from funnels.tree.status import NodeState, coloured, render_tree
+from funnels.tree.schema import ActuationDemo, FunnelSpec
+from funnels.tree.status import NodeState, coloured, tick_view
 
 RECORD_SIZE = (480, 360)  # `--record` frames, pixels
 
@@ -153,12 +153,21 @@ def prepare_memories(sequence: Sequence, rig: Rig, options: RunOptions, only: se
                                               or (wants_change and name not in memory.demo_starts)
                                               or not _stored_demonstration(name, memory, record, options))
         readings: list[np.ndarray] = []
+        ended_at = held  # the actuation at the demonstration's end: held, unless the operator drove it
         if needs_demo:
-            assert spec.demo is not None and rig.demonstrate is not None
+            assert spec.demo is not None
             options.echo(f"recording the demonstration of {name} ({_describe(spec.demo)})")
             start = rig.deformation.state(plant.read(), held)
             try:
-                readings = rig.demonstrate(spec.demo)
+                if isinstance(spec.demo, ActuationDemo):  # any plant: the operator drives its actuators
+                    run = run_actuation_demo(plant, spec.demo.lead_in, spec.demo.drive, sequence.head.control.rate_hz)
+                    start = rig.deformation.state(run.start_reading, run.start_actuation)
+                    readings, ended_at = run.readings, run.end_actuation
+                elif rig.demonstrate is None:
+                    raise ValueError(f"skills.{name}.demo: the {sequence.task.name} task has no operator to move "
+                                     "the object; demonstrate by actuation (drive)")
+                else:
+                    readings = rig.demonstrate(spec.demo)
             except PlantFault as fault:
                 field = f" (skills.{name}.demo.{fault.demo_field})" if fault.demo_field else ""
                 raise PlantFault(f"during the demonstration of {name}: {fault.reason}{field}") from fault
@@ -171,7 +180,7 @@ def prepare_memories(sequence: Sequence, rig: Rig, options: RunOptions, only: se
                                   normaliser_fallback=[s for s, f in zip(plant.sensors, fallback, strict=True) if f])
         if needs_demo:
             memory.demo_starts[name] = start
-            memory.targets[name] = target_from_demonstration(readings, held, rig.deformation.free)
+            memory.targets[name] = target_from_demonstration(readings, ended_at, rig.deformation.free)
             memory.demonstrations[name] = record
         if provenance is not None:  # the sensors whose range is nominal, and what the target was demonstrated with
             stored = memory.demonstrations.get(name)
@@ -185,6 +194,11 @@ def prepare_memories(sequence: Sequence, rig: Rig, options: RunOptions, only: se
 
 
 def _describe(demo: Any) -> str:
+    if isinstance(demo, ActuationDemo):
+        seconds = sum(step.over_s + step.hold_s for step in demo.drive)
+        driven = sorted({name for step in demo.drive for name in step.set})
+        lead = f" after a lead-in of {len(demo.lead_in)} step(s)" if demo.lead_in else ""
+        return f"drive {', '.join(driven)} over {seconds:g} s{lead}"
     if demo.translate_m:
         return f"translate {demo.translate_m * 100:g} cm along {demo.axis} over {demo.over_s:g} s"
     if demo.rotate_deg:
@@ -297,7 +311,7 @@ def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -
                 log.write(record)
                 if rig.observe is not None:
                     rig.observe(record, frozenset(names_by_id[k] for k, v in states.items() if v.status == "RUNNING"))
-                view.show(tick, states, builder)
+                view.show(tick, states, builder, record)
                 if options.record is not None and rig.frame is not None:
                     running = [leaf.name for leaf in builder.leaves if leaf.status == Status.RUNNING]
                     frames.append(annotate(rig.frame(*RECORD_SIZE), _caption(record, running)))
@@ -466,8 +480,8 @@ class _View:
             self.live = Live(refresh_per_second=8, transient=False)
             self.live.start()
 
-    def show(self, tick: int, states: dict[str, NodeState], builder: TreeBuilder) -> None:
-        view = f"tick {tick}\n" + render_tree(self.nodes, states)
+    def show(self, tick: int, states: dict[str, NodeState], builder: TreeBuilder, record: dict[str, Any]) -> None:
+        view = tick_view(tick, self.nodes, states, record)
         if self.on_view is not None:
             self.on_view(tick, view)
         if self.live is not None:

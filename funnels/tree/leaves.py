@@ -16,6 +16,7 @@ from py_trees.common import Status
 
 from funnels.controller import Deformation, FunnelController, FunnelSkill
 from funnels.controller import Status as ControllerStatus
+from funnels.demo import step_plan
 from funnels.memory import FunnelMemory
 from funnels.tree.rig import Rig
 from funnels.tree.schema import ConditionSpec, Entry, OpenLoopSpec
@@ -136,19 +137,8 @@ class OpenLoopLeaf(RigLeaf):
 
     def initialise(self) -> None:
         """Plans the ramps of its own actuators only: in a parallel, others move the rest."""
-        actuators = tuple(self.rig.plant.actuators)
-        names = sorted({name for step in self.spec.steps for name in step.set})
-        self._columns = [actuators.index(n) for n in names]
-        a = self.rig.plant.actuation()[self._columns]
-        self._plan = []
-        for step in self.spec.steps:
-            goal = a.copy()
-            for name, value in step.set.items():
-                goal[names.index(name)] = value
-            n_ramp = max(1, round(step.over_s * self.rate_hz))
-            self._plan += [a + (goal - a) * (k / n_ramp) for k in range(1, n_ramp + 1)]
-            self._plan += [goal] * round(step.hold_s * self.rate_hz)
-            a = goal
+        self._columns, self._plan = step_plan(self.rig.plant.actuators, self.rig.plant.actuation(), self.spec.steps,
+                                              self.rate_hz)
         self._begin()
 
     def update(self) -> Status:

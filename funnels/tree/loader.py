@@ -20,6 +20,7 @@ from pydantic import TypeAdapter, ValidationError
 from funnels.task import DEFAULT_TASK, PlantNames, Task, UnknownTask, get_task
 from funnels.tree.schema import (
     NODE_KINDS,
+    ActuationDemo,
     ConditionSpec,
     Control,
     FunnelSpec,
@@ -31,6 +32,7 @@ from funnels.tree.schema import (
     SubtreeNode,
 )
 
+DEMO_TAGS = ("object", "actuation")  # the tags of `schema.AnyDemo`
 SKILL_TAGS = ("funnel", "open_loop", "condition")
 
 
@@ -165,6 +167,8 @@ class _Errors:
             loc = list(item["loc"])
             if len(loc) >= 3 and loc[0] == "skills" and loc[2] in SKILL_TAGS:
                 del loc[2]  # the discriminated union's tag is not part of the file's path
+            if len(loc) >= 4 and loc[0] == "skills" and loc[2] == "demo" and loc[3] in DEMO_TAGS:
+                del loc[3]  # nor is the demonstration's kind
             message = item["msg"].removeprefix("Value error, ")
             if item["type"] == "extra_forbidden":
                 message = extra
@@ -466,6 +470,10 @@ def _check_names(skills: dict[str, Any], subtrees: dict[str, Node], tree: Node |
                     errors.add(where + ("target_dims", i),
                                f"{pattern!r} matches no sensor{did_you_mean(pattern, sensors)}")
             check_actuators(skill.actuators, where + ("actuators",))
+            if isinstance(skill.demo, ActuationDemo):
+                for part in ("lead_in", "drive"):
+                    for k, step in enumerate(getattr(skill.demo, part)):
+                        check_actuators(step.set, where + ("demo", part, k, "set"))
             for i, finger in enumerate(skill.entry.contact):
                 if finger not in fingers:
                     errors.add(where + ("entry", "contact", i),

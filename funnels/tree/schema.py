@@ -10,7 +10,7 @@ from __future__ import annotations
 import re
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, create_model, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Discriminator, Field, Tag, create_model, model_validator
 
 
 class Strict(BaseModel):
@@ -47,8 +47,21 @@ class Control(Strict):
     contact_threshold: float = Field(0.01, gt=0.0, le=1.0, description="normalised |Δs| that counts as contact")
 
 
+class Step(Strict):
+    set: dict[str, Fraction] = Field(default_factory=dict, description="actuator set-points, normalised air "
+                                     "mass; none: hold the actuation as it is for hold_s")
+    over_s: float = Field(1.0, ge=0.0, le=60.0, description="linear ramp from the present actuation")
+    hold_s: float = Field(0.0, ge=0.0, le=60.0)
+
+    @model_validator(mode="after")
+    def _does_something(self) -> Step:
+        if not self.set and self.hold_s <= 0.0:
+            raise ValueError("a step sets actuators, or holds (hold_s > 0), or both")
+        return self
+
+
 class Demo(Strict):
-    """The operator's motion of the object, in the palm frame, with the actuation held."""
+    """The operator's motion of the object, in the palm frame, with the actuation held (the paper's)."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, json_schema_extra={"oneOf": [
         {"required": ["translate_m"]}, {"required": ["rotate_deg"]}, {"required": ["push_n"]}]})
@@ -66,6 +79,30 @@ class Demo(Strict):
         return self
 
 
+class ActuationDemo(Strict):
+    """A demonstration by actuation (teleoperation): the operator drives chosen actuators along a path of
+    set-points, and the skill's target is the Δs at its end. `lead_in` first brings the hand to where the skill
+    starts (the skills before it, open loop); it is not part of the demonstration, and with
+    `target_mode: change` the change is counted from its end. Why a second kind: an operator who turns the
+    object by hand drags the pads round with it and winds the fingers' twists one way; the hand's own turn,
+    with its pads driven by the chambers, winds them the other. A target the hand's actuators can reach comes
+    from the hand moving itself."""
+
+    lead_in: list[Step] = Field(default_factory=list, description="open-loop steps to the skill's start")
+    drive: list[Step] = Field(min_length=1, description="the demonstrated path; the target is its last Δs")
+
+
+def _demo_kind(value: Any) -> str:
+    """Which kind of demonstration a `demo:` mapping is: by actuation if it drives actuators, else by object."""
+    if isinstance(value, dict):
+        return "actuation" if {"drive", "lead_in"} & set(value) else "object"
+    return "actuation" if isinstance(value, ActuationDemo) else "object"
+
+
+AnyDemo = Annotated[Annotated[Demo, Tag("object")] | Annotated[ActuationDemo, Tag("actuation")],
+                    Discriminator(_demo_kind)]
+
+
 class Entry(Strict):
     contact: list[str] = Field(default_factory=list, description="fingers that must touch the object")
     max_error: float | None = Field(None, gt=0.0, description="the funnel's entry radius on ‖e‖")
@@ -81,7 +118,8 @@ class FunnelSpec(Strict):
                                   "then": {"anyOf": [{"required": ["demo"]}, {"required": ["target_from"]}]}})
 
     type: Literal["funnel"]
-    demo: Demo | None = None
+    demo: AnyDemo | None = Field(None, description="the operator moves the object (translate_m, rotate_deg or "
+                                 "push_n), or drives the actuators (drive, lead_in)")
     target: dict[str, float] | None = Field(None, description="an explicit Δs target per dimension")
     target_dims: list[str] = Field(min_length=1, description="sensor names; * and ? match")
     actuators: list[str] = Field(min_length=1)
@@ -96,6 +134,11 @@ class FunnelSpec(Strict):
     track: bool = Field(False, description="keep regulating after success (for parallels)")
     patience: int | None = Field(None, ge=1, le=100, description="ticks without progress before a new Jacobian")
     broyden: bool = Field(False, description="refine the Jacobian after every step (Broyden's secant update)")
+    step: Literal["transpose", "columns", "damped"] = Field(
+        "transpose", description="transpose: a ← a − α·Jᵀe with Buss's α (the paper); columns: the same on J with "
+                                 "unit columns, so a weak actuator takes its share; damped: damped least squares")
+    damping: float = Field(0.1, gt=0.0, le=10.0, description="the damped step's λ, a fraction of J's largest "
+                           "singular value")
     settle_tolerance: float = Field(0.02, gt=0.0, le=1.0, description="a probe reads once the change over the "
                                     "last period is under this fraction of the change since its command")
     settle_max_periods: int = Field(8, ge=1, le=100, description="or after this many control periods")
@@ -115,12 +158,6 @@ class FunnelSpec(Strict):
         if self.target_mode == "change" and self.demo is None and self.target_from is None:
             raise ValueError("target_mode: change needs a demo (the change is the demonstration's)")
         return self
-
-
-class Step(Strict):
-    set: dict[str, Fraction] = Field(min_length=1, description="actuator set-points, normalised air mass")
-    over_s: float = Field(1.0, ge=0.0, le=60.0, description="linear ramp from the present actuation")
-    hold_s: float = Field(0.0, ge=0.0, le=60.0)
 
 
 class OpenLoopSpec(Strict):

@@ -117,3 +117,23 @@ def _malformed(record: Any, kind: str | None) -> str:
     if kind == "tick" and not all(n["status"] in SYMBOLS["unicode"] for n in record["nodes"]):
         return "a node's status is not one of " + ", ".join(SYMBOLS["unicode"])
     return ""
+
+
+def funnel_lines(record: dict[str, Any]) -> list[str]:
+    """A tick's funnels: the active one, and any that exited on it, each with its error against its
+    threshold and every target dimension's Δs against its target (normalised)."""
+    states = [(record["active"], "RUNNING", record)] if "error" in record and record.get("active") else []
+    states = [(e["skill"], e["status"], e) for e in record.get("exits", ())] + states
+    lines = []
+    for name, status, state in states:
+        lines.append(f"{name}: {status}, error {state['error']:.4f} / threshold {state['threshold']:g}, "
+                     f"{state['jacobians']} Jacobian(s)" + (" (its exit)" if status != "RUNNING" else ""))
+        lines += [f"  {dim}: Δs {value:+.4f}, target {state['target'][dim]:+.4f}"
+                  for dim, value in state["deformation"].items()]
+    return lines
+
+
+def tick_view(tick: int, nodes: list[dict[str, Any]], states: dict[str, Any], record: dict[str, Any]) -> str:
+    """What the live view shows at a tick and `funnels inspect --tick` shows again: the tree, each node with
+    its status and message, then the funnels at work on it (`funnel_lines`)."""
+    return "\n".join([f"tick {tick}", render_tree(nodes, states), *funnel_lines(record)])
