@@ -163,10 +163,13 @@ def cmd_run(args: argparse.Namespace) -> int:
                            defer_interrupts=sigint.deferring)
         report = run_sequence(sequence, options)
     summary = {k: report[k] for k in ("sequence", "status", "reason", "ticks", "sim_time_s", "wall_time_s")}
+    if "verdict" in report:  # the file's expectations of the object: the run's outcome
+        summary["verdict"] = {k: report["verdict"][k] for k in ("status", "reason")}
     print(json.dumps(summary))
     if report["status"] == "INTERRUPTED":
         return EXIT_INTERRUPTED
-    return EXIT_OK if report["status"] == "SUCCESS" else EXIT_FAILURE
+    outcome = report.get("verdict", report)["status"]
+    return EXIT_OK if outcome == "SUCCESS" else EXIT_FAILURE
 
 
 def cmd_scene(args: argparse.Namespace) -> int:

@@ -280,7 +280,7 @@ CSV_FIELDS = ("variation", "status", "controller_status", "jacobians", "jacobian
               "sim_time_s", "dx_m", "dy_m", "dz_m", "tilt_deg", "final_error", "seed", "reason")
 ROBUSTNESS_FIELDS = ("seed", "offset_x_mm", "offset_y_mm", "yaw_deg", "run_status", "skill", "status",
                      "jacobians_probed", "jacobians_reused", "ticks", "dx_mm", "dy_mm", "dz_mm", "turn_deg",
-                     "tilt_deg", "reason")
+                     "tilt_deg", "reason", "run_reason")
 SLIDE_FIELDS = ("sequence", "object", "status", "distance_m", "target_n", "mean_n", "min_n", "max_n", "in_band",
                 "contact_lost_ticks", "max_penetration_m")
 SLIDE_OBJECTS = ("low", "mid", "tall")
@@ -412,9 +412,11 @@ def _robust_job(job: tuple[str, int, str | None, str, tuple[str, ...]]) -> list[
     rows = []
     skills = report["skills"] or [{"name": "-", "status": report["status"], "reason": report["reason"]}]
     verdicts = [_judged_skill(sequence, skill) for skill in skills]
-    run_status = report["status"]
+    outcome = report.get("verdict", report)  # the file's expectations of the object, if it has any
+    run_status, run_reason = outcome["status"], outcome["reason"]
     if run_status == "SUCCESS" and any(status != "SUCCESS" for status, _ in verdicts):
         run_status = "FAILURE"  # the controller's success, but the cube did not move as demonstrated
+        run_reason = next(reason for status, reason in verdicts if status != "SUCCESS")
     for skill, (status, reason) in zip(skills, verdicts, strict=True):
         delta = skill.get("object_delta") or {}
         t = delta.get("translation_m", [float("nan")] * 3)
@@ -424,7 +426,7 @@ def _robust_job(job: tuple[str, int, str | None, str, tuple[str, ...]]) -> list[
                      "jacobians_reused": skill.get("jacobians_reused", ""),
                      "ticks": skill.get("ticks", ""), "dx_mm": t[0] * 1000, "dy_mm": t[1] * 1000, "dz_mm": t[2] * 1000,
                      "turn_deg": delta.get("yaw_deg", float("nan")), "tilt_deg": delta.get("tilt_deg", float("nan")),
-                     "reason": reason})
+                     "reason": reason, "run_reason": run_reason})
     return rows
 
 
@@ -444,7 +446,7 @@ def _robust_error_row(error: JobError, seed: int) -> dict[str, Any]:
     return {"seed": seed, "offset_x_mm": x * 1000, "offset_y_mm": y * 1000, "yaw_deg": yaw, "run_status": "ERROR",
             "skill": "-",
             "status": "ERROR", "jacobians_probed": "", "jacobians_reused": "", "ticks": "", "dx_mm": nan, "dy_mm": nan,
-            "dz_mm": nan, "turn_deg": nan, "tilt_deg": nan, "reason": error.reason}
+            "dz_mm": nan, "turn_deg": nan, "tilt_deg": nan, "reason": error.reason, "run_reason": error.reason}
 
 
 def run_robustness(file: Path, out: Path, seeds: int, workers: int, cache_dir: Path | None = None,

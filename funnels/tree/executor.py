@@ -38,6 +38,7 @@ from funnels.tree.loader import Sequence
 from funnels.tree.rig import Rig, build_rig, turn_figures_deg
 from funnels.tree.schema import ActuationDemo, FunnelSpec
 from funnels.tree.status import NodeState, coloured, tick_view
+from funnels.verdict import judge
 
 RECORD_SIZE = (480, 360)  # `--record` frames, pixels
 
@@ -130,21 +131,25 @@ def prepare_memories(sequence: Sequence, rig: Rig, options: RunOptions, only: se
     memory came from.
     """
     memories: dict[str, FunnelMemory] = {}
+    by_path: dict[Path, FunnelMemory] = {}
     recorded: list[str] = []
     plant = rig.plant
     for name, spec in sequence.skills.items():
         if not isinstance(spec, FunnelSpec) or spec.target_from is not None or (only is not None and name not in only):
             continue
         path = sequence.memory_path(name)
-        memory = None
+        memory = by_path.get(path)  # skills that name one memory file share one funnel (a chain of waypoints)
         refuse_foreign_memory(sequence, name)
-        if path.exists() and not options.fresh:
+        if memory is not None:
+            pass
+        elif path.exists() and not options.fresh:
             memory = FunnelMemory.load(path, tuple(plant.sensors), tuple(plant.actuators), rig.fingerprint)
         elif options.frozen and not options.fresh:  # asked to use a memory, and none is there: say so
             options.echo(f"no memory for {name} at {path} (a skill's memory is relative to the sequence file): "
                          "it learns from an empty memory, and --frozen keeps none of it")
-        if provenance is not None:
-            provenance[name] = memory_provenance(path, memory)
+        if provenance is not None:  # a memory shared with an earlier skill has that skill's provenance
+            provenance[name] = dict(next((provenance[n] for n, m in memories.items() if m is memory), None)
+                                    or memory_provenance(path, memory))
         wants_change = any(isinstance(s, FunnelSpec) and s.target_mode == "change" and (s.target_from or n) == name
                            for n, s in sequence.skills.items())  # itself, or a funnel sharing its target
         held = plant.actuation()  # the grasp the scene formed, held through a demonstration
@@ -186,7 +191,7 @@ def prepare_memories(sequence: Sequence, rig: Rig, options: RunOptions, only: se
             stored = memory.demonstrations.get(name)
             provenance[name].update(normaliser_nominal_fallback=list(memory.normaliser_fallback),
                                     demonstrated_with=json.loads(stored) if stored else None)
-        memories[name] = memory
+        memories[name] = by_path[path] = memory
     for name, spec in sequence.skills.items():  # funnels that share another's target share its memory
         if isinstance(spec, FunnelSpec) and spec.target_from in memories:
             memories[name] = memories[spec.target_from]
@@ -258,6 +263,8 @@ def _failed_before_the_tree(sequence: Sequence, options: RunOptions, wall_start:
     report = {"sequence": sequence.name, "status": status, "reason": reason, "seed": options.seed, "ticks": 0,
               "sim_time_s": 0.0, "wall_time_s": round(time.perf_counter() - wall_start, 2),
               "demonstrations_recorded": [], "overrides": sequence.overrides, "skills": []}
+    if sequence.head.expect is not None:
+        report["verdict"] = judge(report, sequence.head.expect)
     log = _LogWriter(options.log)
     log.write({"record": "tree", "sequence": sequence.name, "seed": options.seed, "nodes": []})
     log.write({"record": "end", "status": status, "reason": reason, "ticks": 0})
@@ -345,13 +352,18 @@ def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -
     if status == "INTERRUPTED":
         _mark_running(builder, "interrupted (SIGINT)", "INTERRUPTED")
     if not options.frozen and kept:  # a funnel learnt in a broken run is not kept
+        saved: set[Path] = set()
         for name, memory in memories.items():
-            if not sequence.skills[name].target_from:
-                memory.save(sequence.memory_path(name))
+            path = sequence.memory_path(name)  # a memory shared by several skills is saved once
+            if not sequence.skills[name].target_from and path not in saved:
+                memory.save(path)
+                saved.add(path)
     report = _report(sequence, options, status, reason, tick, tick * period, wall_start, builder, recorded,
                      provenance)
     if rig.summary is not None:
         report.update(rig.summary())
+    if sequence.head.expect is not None:  # judged by the object, as the file asks
+        report["verdict"] = judge(report, sequence.head.expect)
     log.write({"record": "end", "status": status, "reason": reason, "ticks": tick})
     log.close()
     if options.report is not None:

@@ -301,6 +301,7 @@ def load_sequence(path: str | Path, overrides: list[str] | tuple[str, ...] = (),
     if task is not None:
         names = task.names(scene)
         _check_names(skills, subtrees, tree, names, errors, broken, resolver.complete)
+        _check_expectations(getattr(head, "expect", None), skills, names, errors, broken)
         for where, message in task.check(scene, skills, names):
             errors.add(where, message)
     if errors.out:
@@ -522,6 +523,22 @@ def _check_names(skills: dict[str, Any], subtrees: dict[str, Node], tree: Node |
             elif not explicit and ref not in skills and ref not in subtrees:
                 errors.add(ref_path, f"unknown skill or subtree {ref!r}{did_you_mean(ref, [*skills, *subtrees])}")
     _check_cycles(subtrees, skills, errors)
+
+
+def _check_expectations(expect: Any, skills: dict[str, Any], names: PlantNames, errors: _Errors,
+                        broken: set[str]) -> None:
+    """An expectation names a skill of the file and fingers of the plant."""
+    if expect is None:
+        return
+    fingers = set(names.fingers)
+    for name, wanted in expect.skills.items():
+        where = ("expect", "skills", name)
+        if name not in skills and name not in broken:
+            errors.add(where, f"unknown skill {name!r}{did_you_mean(name, skills)}")
+        for key in ("touching", "not_touching"):
+            for i, finger in enumerate(getattr(wanted, key)):
+                if finger not in fingers:
+                    errors.add(where + (key, i), f"unknown finger {finger!r}{did_you_mean(finger, fingers)}")
 
 
 def _check_cycles(subtrees: dict[str, Node], skills: dict[str, Any], errors: _Errors) -> None:

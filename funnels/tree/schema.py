@@ -235,6 +235,37 @@ for _model in NODE_KINDS.values():
     _model.model_rebuild()
 
 
+Range = tuple[float, float]
+
+
+class SkillExpectation(Strict):
+    """How the object must have moved over one skill, and what must touch it as the skill ends, for the skill
+    to count as done (in simulation the truth is the object, not the controller's error)."""
+
+    turn_deg: Range | None = Field(None, description="[low, high]: its turn about the palm normal, degrees, "
+                                   "counter-clockwise positive")
+    max_tilt_deg: float | None = Field(None, ge=0.0, le=180.0, description="its tilt out of the palm's plane")
+    moved_m: dict[Literal["x", "y", "z"], Range] = Field(default_factory=dict, description="axis → [low, high]: "
+                                                          "its translation, palm frame")
+    touching: list[str] = Field(default_factory=list, description="fingers that touch it as the skill ends")
+    not_touching: list[str] = Field(default_factory=list, description="fingers that do not")
+
+    @model_validator(mode="after")
+    def _ranges_in_order(self) -> SkillExpectation:
+        for name, pair in [("turn_deg", self.turn_deg), *((f"moved_m.{a}", r) for a, r in self.moved_m.items())]:
+            if pair is not None and pair[0] > pair[1]:
+                raise ValueError(f"{name}: [low, high] with low ≤ high, not {list(pair)}")
+        return self
+
+
+class Expectations(Strict):
+    """What the run must do to the object (`funnels run` judges it; exit 1 when it did not)."""
+
+    skills: dict[Name, SkillExpectation] = Field(default_factory=dict)
+    max_drop_m: float | None = Field(None, gt=0.0, le=1.0, description="how far the object may sink below its "
+                                     "start over the whole run (where the task measures it)")
+
+
 class SequenceHead(Strict):
     """The file without its tree nodes (the loader parses those itself, one kind at a time).
 
@@ -248,6 +279,7 @@ class SequenceHead(Strict):
     skills: dict[Name, Skill] = Field(default_factory=dict)
     subtrees: dict[Name, Any] = Field(default_factory=dict)
     tree: Any
+    expect: Expectations | None = None
 
 
 def sequence_file_model(scene_models: list[type[BaseModel]]) -> type[BaseModel]:
@@ -258,7 +290,9 @@ def sequence_file_model(scene_models: list[type[BaseModel]]) -> type[BaseModel]:
                         sequence=(Name, Field(description="the sequence's name")),
                         scene=(scene, Field(description="where the skills run: `task` names the plant")),
                         control=(Control, Control()), skills=(dict[Name, Skill], Field(default_factory=dict)),
-                        subtrees=(dict[Name, Node], Field(default_factory=dict)), tree=(Node, ...))
+                        subtrees=(dict[Name, Node], Field(default_factory=dict)), tree=(Node, ...),
+                        expect=(Expectations | None, Field(None, description="the object's motion the run must "
+                                                                 "make, judged after it")))
 
 
 def json_schema(scene_models: list[type[BaseModel]]) -> dict[str, Any]:
