@@ -4,7 +4,7 @@ The hand holds the 4.5 cm cube in the pinch grasp. Every actuator is named at th
 (a chamber at the middle of its compartment, a bellows at its joint); the labels are placed by
 projecting those links through the same camera TinyRenderer used.
 
-    python scripts/hand_views.py [--out docs]
+    python scripts/hand_views.py [--out docs] [--hand v5]
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ import numpy as np
 from funnels.files import atomic_write
 from hand.bullet import pb
 from hand.scenes import CubeScene, CubeSceneConfig
+from hand.spec import HANDS
 
 WIDTH, HEIGHT = 1000, 750
 VIEWS = {  # camera eye and target in the palm frame (z out of the palm, y to the fingertips)
@@ -46,6 +47,8 @@ def anchors(scene: CubeScene) -> dict[str, np.ndarray]:
     for bellows in scene.spec.abduction:
         a, b = bellows.fingers
         out[bellows.name] = (at(f"{a}.lateral.1") + at(f"{b}.lateral.1")) / 2
+    for side in scene.spec.side_bends:  # hand v4 and v5: along the finger's lateral knots
+        out[side.name] = (at(f"{side.finger}.lateral.1") + at(f"{side.finger}.lateral.2")) / 2
     return out
 
 
@@ -94,9 +97,10 @@ def labelled_png(image: np.ndarray, pixels: dict[str, tuple[float, float]], titl
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--out", type=Path, default=Path("docs"))
+    parser.add_argument("--out", type=Path, default=Path("docs"), help="folder for hand_top.png, hand_side.png")
+    parser.add_argument("--hand", choices=sorted(HANDS), default="v5", help="the hand to render (the cube's: v5)")
     args = parser.parse_args()
-    scene = CubeScene(CubeSceneConfig(grasp="pinch"))
+    scene = CubeScene(CubeSceneConfig(grasp="pinch", hand=args.hand))
     try:
         for view in VIEWS:
             image, pixels = render(scene, view)

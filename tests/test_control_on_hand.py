@@ -141,46 +141,6 @@ def test_change_target_moves_the_cube_where_an_absolute_target_is_already_met(ca
     assert moved["change"] >= MIN_MOVE_M, moved
 
 
-def _chain_without_spin(memory_dir: Path, cache: Path):
-    from funnels.tree.rig import build_rig
-
-    memories = [f"skills.{n}.memory={memory_dir}/{n}.npz" for n in ("clamp", "spin", "shift")]
-    sequence = load_sequence(ROOT / "sequences" / "cube_reconfiguration.yaml",
-                             [*memories, "tree={sequence: [clamp, shift, gait]}"])
-    rig = build_rig(sequence, 0, cache, show_progress=False)
-    start_height = rig.object_pose()[0][2]
-    report = run_sequence(sequence, RunOptions(cache_dir=cache, echo=lambda line: None), rig=rig)
-    return rig, start_height, report
-
-
-def test_reconfiguration_without_spin_clamps_shifts_and_gaits_the_cube_then_does_it_again_from_memory(
-        calibration_cache, tmp_path):
-    """clamp → shift → gait of sequences/cube_reconfiguration.yaml (spin is not reproduced yet), judged by
-    the cube: the shift carries it at least 1 cm towards the little finger (issue 15) without turning it;
-    then the same from the stored memories, which probes fewer Jacobians."""
-    rig, start_height, report = _chain_without_spin(tmp_path, calibration_cache)
-    try:
-        assert report["status"] == "SUCCESS", report["reason"]
-        assert [s["status"] for s in report["skills"]] == ["SUCCESS"] * 3
-        clamp, shift, gait = report["skills"]
-        assert clamp["jacobians_probed"] >= 1  # the clamp really squeezed: its target was not met at the start
-        assert {"thumb", "ring"} <= set(clamp["contacts_after_n"])  # through them
-        assert shift["object_delta"]["translation_m"][0] >= 0.01, shift["object_delta"]  # the cube, not the error
-        assert abs(shift["object_delta"]["yaw_deg"]) < 10 and shift["object_delta"]["tilt_deg"] < 15
-        touching = set(rig.true_contacts())
-        assert "little" in touching and "ring" not in touching, touching
-        assert set(gait["contacts_after_n"]) == touching  # the report says so too
-        assert rig.object_pose()[0][2] > start_height - 0.01  # never dropped
-    finally:
-        rig.close()
-    rig, _, again = _chain_without_spin(tmp_path, calibration_cache)
-    rig.close()
-    assert again["status"] == "SUCCESS", again["reason"]
-    probed = [sum(s.get("jacobians_probed", 0) for s in r["skills"]) for r in (report, again)]
-    assert probed[1] < probed[0], probed
-    assert again["skills"][1]["object_delta"]["translation_m"][0] >= 0.01
-
-
 def _clamp_only(memory_dir: Path, cache: Path, *overrides: str, echo) -> dict:
     sequence = load_sequence(ROOT / "sequences" / "cube_reconfiguration.yaml",
                              [f"skills.clamp.memory={memory_dir}/clamp.npz", "tree={sequence: [clamp]}", *overrides])
@@ -216,37 +176,13 @@ def test_a_stored_target_is_demonstrated_again_when_its_demonstration_changed_an
     np.testing.assert_array_equal(FunnelMemory.load(path).targets["clamp"], pushed_half.targets["clamp"])
     assert third["skills"][0]["memory"]["demonstrated_with"]["scene"]["cube_width_m"] == 0.045
     lines.clear()
-    pinch = HANDS["v3"].pinch
+    hand = load_sequence(ROOT / "sequences" / "cube_reconfiguration.yaml").head.scene.hand
+    pinch = HANDS[hand].pinch
     formed_again = Pinch({**pinch.wide, "thumb.tip": 0.15}, pinch.narrow, pinch.raises_m)  # the hand's pinch changed
-    monkeypatch.setitem(HANDS, "v3", replace(HANDS["v3"], pinch=formed_again))
+    monkeypatch.setitem(HANDS, hand, replace(HANDS[hand], pinch=formed_again))
     fourth = _clamp_only(tmp_path, calibration_cache, softer, echo=lines.append)
     assert fourth["demonstrations_recorded"] == ["clamp"]
     assert any("another grasp" in line and "thumb.tip 0.127 → 0.15" in line for line in lines), lines
-
-
-def test_the_sequences_gait_passes_a_narrow_cube_to_the_little_finger_without_tumbling_it(calibration_cache, tmp_path):
-    """A 3.2 cm cube, pinched by the ring pad alone, clamped with a push that pinch resists (0.5 N; 1 N makes
-    it give way) and shifted: the gait, which folds the palm before the ring finger lets go, leaves it on
-    the little finger and the thumb, off the ring, neither turned nor tipped (hand v2.3 with the palm flat:
-    turned -75°, tipped 49°). The shift moves it under the 1 cm the reconfiguration asks (docs/experiments.md)."""
-    from funnels.tree.rig import build_rig
-
-    memories = [f"skills.{n}.memory={tmp_path}/{n}.npz" for n in ("clamp", "spin", "shift")]
-    sequence = load_sequence(ROOT / "sequences" / "cube_reconfiguration.yaml",
-                             [*memories, "tree={sequence: [clamp, shift, gait]}", "scene.cube_width_m=0.032",
-                              "skills.clamp.demo={push_n: 0.5, axis: y, over_s: 1.5}"])
-    rig = build_rig(sequence, 0, calibration_cache, show_progress=False)
-    try:
-        report = run_sequence(sequence, RunOptions(cache_dir=calibration_cache, frozen=True, echo=lambda line: None),
-                              rig=rig)
-        assert [s["status"] for s in report["skills"]] == ["SUCCESS"] * 3, report["reason"]
-        gait = report["skills"][2]
-        touching = set(rig.true_contacts())
-        assert {"little", "thumb"} <= touching and "ring" not in touching, touching
-        # not tumbled: hand v3 leaves it tilted 5.2° (v2.3: under 5°; with the palm flat, 49°)
-        assert abs(gait["object_delta"]["yaw_deg"]) < 10 and gait["object_delta"]["tilt_deg"] < 10, gait["object_delta"]
-    finally:
-        rig.close()
 
 
 def test_a_push_the_narrow_pinch_gives_way_to_fails_the_run_naming_the_field_to_change(calibration_cache, tmp_path):

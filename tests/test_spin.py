@@ -81,13 +81,16 @@ def test_each_half_of_the_couple_alone_carries_the_cube_off_and_together_they_tu
 def test_a_sequence_may_name_v4s_side_chambers_on_v4_and_is_refused_them_on_v3():
     from funnels.tree.loader import SequenceError, load_sequence
 
-    on_v4 = ("scene.hand=v4", "skills.spin.actuators=[thumb.scaffold.2, middle.side, ring.side]")
-    file = Path(__file__).parents[1] / "sequences" / "cube_reconfiguration.yaml"
+    on_v4 = ("scene.hand=v4", "skills.shift.actuators=[thumb.scaffold.2, middle.side, ring.side]")
+    file = Path(__file__).parents[1] / "sequences" / "shift.yaml"
     sequence = load_sequence(file, on_v4)
-    assert sequence.skills["spin"].actuators[1:] == ["middle.side", "ring.side"]
+    assert sequence.skills["shift"].actuators[1:] == ["middle.side", "ring.side"]
     with pytest.raises(SequenceError) as refused:
         load_sequence(file, ("scene.hand=v3", on_v4[1]))
-    assert "skills.spin.actuators.1: unknown actuator 'middle.side'" in str(refused.value.errors)
+    assert "skills.shift.actuators.1: unknown actuator 'middle.side'" in str(refused.value.errors)
+    with pytest.raises(SequenceError) as refused:  # the cube reconfiguration's own turn, on a hand without them
+        load_sequence(file.with_name("cube_reconfiguration.yaml"), ("scene.hand=v3",))
+    assert any("skills.spin.steps.0.set.middle.side: unknown actuator" in e for e in refused.value.errors)
 
 
 @pytest.mark.parametrize("width_m", [0.040, 0.042, 0.043])

@@ -164,7 +164,8 @@ def test_every_field_of_a_sequence_file_is_named_in_the_reference():
     inline = re.findall(r"`([^`\n]+)`", re.sub(r"```.*?```", "", doc, flags=re.S))
     named = {word for span in fenced + inline for word in re.findall(r"[a-z_0-9]+", span)}
     models = (schema.SequenceHead, schema.Control, schema.Demo, schema.ActuationDemo, schema.Entry, schema.FunnelSpec,
-              schema.Step, schema.OpenLoopSpec, schema.ErrorBelow, schema.ConditionSpec, *schema.NODE_KINDS.values())
+              schema.Step, schema.OpenLoopSpec, schema.ErrorBelow, schema.ConditionSpec, schema.Expectations,
+              schema.SkillExpectation, *schema.NODE_KINDS.values())
     missing = [f"{m.__name__}.{f}" for m in models for f in m.model_fields if f not in named]
     assert not missing, missing
 
