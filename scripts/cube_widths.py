@@ -37,7 +37,7 @@ def _run(job: tuple[str, float, str, str, bool]) -> dict[str, Any]:
     skills = {s["name"]: s for s in report["skills"]}
     spin, shift, gait = (skills.get(n, {}).get("object_delta") or {} for n in ("spin", "shift", "gait"))
     verdict = report.get("verdict", {"status": report["status"], "reason": report["reason"]})
-    holders = sorted((skills.get("gait", {}).get("contacts_after_n") or {}))
+    holders = sorted(skills.get("gait", {}).get("contacts_after_n") or {})
     return {"width_m": width, "verdict": verdict["status"], "spin_turn_deg": spin.get("yaw_deg"),
             "spin_tilt_deg": spin.get("tilt_deg"),
             "shift_dx_mm": None if not shift else round(shift["translation_m"][0] * 1000, 1),
