@@ -272,7 +272,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
                                   overrides=tuple(args.set or ()), first_seed=args.seed, cluster=args.cluster)
         succeeded = runs_succeeded(rows)
         print(json.dumps({"experiment": "robustness", "succeeded": succeeded, "variations": args.seeds,
-                          "seeds": args.seeds, "runs_succeeded": succeeded,  # the names before issue 15's
+                          "seeds": args.seeds, "runs_succeeded": succeeded,  # the older names, kept
                           "csv": str(out / "robustness.csv"), "table": str(out / "robustness.md")}))
         return EXIT_OK
     _load(args)  # bad input, overrides included, exits 2 before anything runs

@@ -4,7 +4,7 @@ A skill is first learnt in the base scene (the file as written, with a fresh mem
 then starts from a copy of that memory, probes new Jacobians when it makes no progress and stops
 after `max_jacobians`, as in the paper. Variations never write the memory back, so each result
 depends only on the variation, and the CSV is the same for any number of worker processes.
-The robustness sweep (issue 5) runs a whole sequence from seeded, perturbed cube starts instead.
+The robustness sweep runs a whole sequence from seeded, perturbed cube starts instead.
 """
 
 from __future__ import annotations
@@ -127,7 +127,7 @@ def _run(file: Path, overrides: tuple[str, ...], seed: int, cache_dir: Path | No
     }
 
 
-MIN_MOVE_M = 0.005  # issue 16: a variation succeeds only when the object moved as demonstrated, at least this far,
+MIN_MOVE_M = 0.005  # a variation succeeds only when the object moved as demonstrated, at least this far,
 MAX_TILT_DEG = 15.0  # not tilted past this,
 MAX_OFF_AXIS_M = 0.010  # and not dropped: it left the grasp if it went this far across the demonstrated axis
 
@@ -453,7 +453,7 @@ def run_robustness(file: Path, out: Path, seeds: int, workers: int, cache_dir: P
                    progress: Callable[[int, int], None] | None = None,
                    overrides: tuple[str, ...] = (), first_seed: int = 0,
                    cluster: str | None = None) -> list[dict[str, Any]]:
-    """Issue 5's sweep: the sequence (with `overrides`) from `seeds` perturbed starts, seeds
+    """The robustness sweep: the sequence (with `overrides`) from `seeds` perturbed starts, seeds
     `first_seed` onwards (a held-out set is a later first seed); a CSV row per seed and skill, and a table."""
     check_outputs("robustness", out)
     out.mkdir(parents=True, exist_ok=True)

@@ -181,7 +181,7 @@ class FunnelMemory:
                      check.text("fingerprint"))
         if "start_names" in check.arrays:  # files written before target_mode: change existed lack it
             memory.demo_starts = {t: check.numbers(f"start:{t}", (n_s,)) for t in check.names("start_names")}
-        if "demonstration_names" in check.arrays:  # files written before session 16 lack it
+        if "demonstration_names" in check.arrays:  # older files lack it
             memory.demonstrations = {t: _demonstration(check, t) for t in check.names("demonstration_names")}
         if "normaliser_fallback" in check.arrays:
             memory.normaliser_fallback = list(check.names("normaliser_fallback"))

@@ -43,7 +43,8 @@ def _run(job: tuple[str, float, str, str, bool]) -> dict[str, Any]:
             "shift_dx_mm": None if not shift else round(shift["translation_m"][0] * 1000, 1),
             "after_gait": " ".join(holders) if gait else "", "max_drop_mm":
             None if report.get("object_max_drop_m") is None else round(report["object_max_drop_m"] * 1000, 1),
-            "reason": verdict["reason"] if verdict["status"] != "SUCCESS" else report["reason"]}
+            "reason": verdict["reason"] if report["status"] == "SUCCESS" and verdict["status"] != "SUCCESS"
+            else report["reason"]}
 
 
 def _plot(rows: list[dict[str, Any]], path: Path) -> None:

@@ -88,15 +88,14 @@ def _stored_demonstration(name: str, memory: FunnelMemory, record: str, options:
     The target is the last Δs of the operator's demonstration. Another demonstration (a push of 0.5 N
     instead of 1 N, a shift over 1 cm instead of 1.5) is another target: it is recorded again, and the
     stored Jacobians are kept, since they describe the plant, not the demonstration. So is the same scene
-    formed with another grasp (the hand's pinch changed since: in session 16 a stored clamp target whose
-    start Δs lay 0.036 from the pinch's, most likely from v3's first pinch, made the clamp run out of
-    Jacobians). Another scene (a cube of another
-    width, another palm inclination) keeps the target: that is how a funnel generalises.
+    formed with another grasp (the hand's pinch changed since: a stored clamp target whose start Δs lay 0.036
+    from the pinch's made the clamp run out of Jacobians). Another scene (a cube of another width, another
+    palm inclination) keeps the target: that is how a funnel generalises.
     """
     stored = memory.demonstrations.get(name)
     if stored is None:
         options.echo(f"the target of {name} was stored without the demonstration it came from (a memory written "
-                     "before session 16): it is used as it is; run with --fresh if the demonstration changed")
+                     "by an older version): it is used as it is; run with --fresh if the demonstration changed")
         return True
     old, new = json.loads(stored), json.loads(record)
     if old["demo"] != new["demo"]:
