@@ -279,7 +279,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     overrides = tuple(args.set or ())
     only = tuple(args.only or ())
     try:
-        check_overrides(args.name, overrides)
+        check_overrides(args.name, Path(args.file), overrides)
         the_funnel(Path(args.file), overrides)
         chosen(variations(args.name, Path(args.file), overrides), only)
     except ValueError as error:

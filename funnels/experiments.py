@@ -36,25 +36,20 @@ from funnels.files import (
     starts_with,
 )
 from funnels.memory import KIND as MEMORY_KIND
+from funnels.task import Sweep
 from funnels.tree.executor import RunOptions, run_sequence
 from funnels.tree.loader import load_sequence
+from funnels.tree.rig import select_dims
 from funnels.tree.schema import FunnelSpec
 
-WIDTHS_M = (0.028, 0.032, 0.036, 0.040, 0.045, 0.050, 0.055, 0.060)
-INCLINATIONS_DEG = tuple(range(0, 360, 30))
-EXPERIMENTS = ("object-size", "inclination", "disabled")
+EXPERIMENTS = ("object-size", "inclination", "disabled")  # a task's sweeps, by name, and disabled actuators
 T = TypeVar("T")
-PLOT_DIM = "ring.strain.twist"  # the paper plots the most variable strain dimension, the twist
 
 
 @dataclass(frozen=True)
 class Variation:
     label: str
     overrides: tuple[str, ...]
-
-
-VARIED_FIELD = {"object-size": "scene.cube_width_m", "inclination": "scene.palm_inclination_deg",
-                "disabled": "scene.disabled_actuators"}  # what each experiment sets; `--set` must leave it
 
 
 def the_funnel(file: Path, overrides: tuple[str, ...] = ()) -> tuple[str, FunnelSpec]:
@@ -66,10 +61,10 @@ def the_funnel(file: Path, overrides: tuple[str, ...] = ()) -> tuple[str, Funnel
 
 
 def variations(name: str, file: Path, overrides: tuple[str, ...] = ()) -> list[Variation]:
-    if name == "object-size":
-        return [Variation(f"{w * 100:.1f} cm", (f"scene.cube_width_m={w}",)) for w in WIDTHS_M]
-    if name == "inclination":
-        return [Variation(f"{d}°", (f"scene.palm_inclination_deg={d}",)) for d in INCLINATIONS_DEG]
+    """The experiment's variations of the file's scene: every set of 1–3 of the funnel's actuators disabled, or
+    the grid the file's task declares for `name` (`funnels.task.Sweep`)."""
+    if name not in EXPERIMENTS:
+        raise ValueError(f"unknown experiment {name!r}: choose one of {', '.join(EXPERIMENTS)}")
     if name == "disabled":
         _, spec = the_funnel(file, overrides)
         out = []
@@ -77,7 +72,28 @@ def variations(name: str, file: Path, overrides: tuple[str, ...] = ()) -> list[V
             for combo in itertools.combinations(spec.actuators, k):
                 out.append(Variation(" + ".join(combo), (f"scene.disabled_actuators=[{', '.join(combo)}]",)))
         return out
-    raise ValueError(f"unknown experiment {name!r}: choose one of {', '.join(EXPERIMENTS)}")
+    sweep = _sweep(name, file, overrides)
+    return [Variation(sweep.label_of(v), (f"scene.{sweep.field}={v}",)) for v in sweep.values]
+
+
+def _sweep(name: str, file: Path, overrides: tuple[str, ...]) -> Sweep:
+    task = load_sequence(file, overrides).task
+    if name not in task.sweeps:
+        raise ValueError(f"the {task.name} task has no {name} experiment (it has: "
+                         f"{', '.join(task.sweeps) or 'none'}, and disabled)")
+    return task.sweeps[name]
+
+
+def varied_field(name: str, file: Path, overrides: tuple[str, ...] = ()) -> str:
+    """The scene field the experiment sets (a `--set` must leave it alone)."""
+    return "scene.disabled_actuators" if name == "disabled" else f"scene.{_sweep(name, file, overrides).field}"
+
+
+def plotted_dim(sequence: Any, spec: FunnelSpec) -> str:
+    """The Δs dimension the experiment's plot draws: the task's choice, else the funnel's first target dimension."""
+    dim = sequence.task.plotted_dim
+    return dim if dim is not None and dim in sequence.names.sensors else select_dims(sequence.names.sensors,
+                                                                                      spec.target_dims)[0]
 
 
 def chosen(varied: list[Variation], only: tuple[str, ...]) -> list[Variation]:
@@ -106,24 +122,28 @@ def _run(file: Path, overrides: tuple[str, ...], seed: int, cache_dir: Path | No
         report = _run_sequence(sequence, RunOptions(seed=seed, cache_dir=cache_dir, frozen=frozen, log=log,
                                                    echo=lambda line: None))
         records = [json.loads(line) for line in log.read_text().splitlines()]
+    dim = plotted_dim(sequence, sequence.skills[name])
     ticks = [state for r in records if r["record"] == "tick"  # while it ran, and the tick it exited on
              for state in [*(e for e in r.get("exits", ()) if e["skill"] == name),
                            *([r] if r.get("active") == name and "error" in r else [])]]
-    trace = [r["deformation"].get(PLOT_DIM) for r in ticks]
-    target = ticks[0]["target"].get(PLOT_DIM) if ticks else None
+    trace = [r["deformation"].get(dim) for r in ticks]
+    target = ticks[0]["target"].get(dim) if ticks else None
     skill = next((s for s in report["skills"] if s["name"] == name), {})
     delta = skill.get("object_delta", {}).get("translation_m", [float("nan")] * 3)
     controller_status = skill.get("status", report["status"])
     status, reason = judged_by_the_object(controller_status, skill.get("reason", report["reason"]),
                                           skill.get("object_delta"), sequence.skills[name].demo)
+    moved, _ = judged_by_the_object("SUCCESS", "", skill.get("object_delta"), sequence.skills[name].demo)
     return {
         "status": status, "controller_status": controller_status, "reason": reason, "seed": seed,
+        "cube_moved": moved == "SUCCESS" and skill.get("object_delta") is not None,  # as demonstrated, whatever
+        # the controller said
         "tilt_deg": skill.get("object_delta", {}).get("tilt_deg", float("nan")),
         "jacobians": skill.get("jacobians_probed", 0) + skill.get("jacobians_reused", 0),
         "jacobians_probed": skill.get("jacobians_probed", 0), "iterations": skill.get("ticks", 0),
         "sim_time_s": report["sim_time_s"], "dx_m": delta[0], "dy_m": delta[1], "dz_m": delta[2],
         "final_error": skill.get("final_error"), "threshold": skill.get("threshold"),
-        "trace": trace, "target": target,
+        "trace": trace, "target": target, "plotted_dim": dim,
     }
 
 
@@ -161,7 +181,7 @@ def _error_row(error: JobError, seed: int) -> dict[str, Any]:
     return {"status": "ERROR", "controller_status": "ERROR", "reason": error.reason, "seed": seed,
             "tilt_deg": nan, "jacobians": 0, "jacobians_probed": 0, "iterations": 0, "sim_time_s": nan,
             "dx_m": nan, "dy_m": nan, "dz_m": nan, "final_error": None, "threshold": None, "trace": [],
-            "target": None}
+            "target": None, "cube_moved": False}
 
 
 def _run_sequence(sequence: Any, options: RunOptions) -> dict[str, Any]:
@@ -243,11 +263,12 @@ def _worker(job: tuple[str, tuple[str, ...], int, str | None, str]) -> dict[str,
     return _run(Path(file), overrides, seed, Path(cache) if cache else None, Path(memory), frozen=True)
 
 
-def check_overrides(name: str, overrides: tuple[str, ...]) -> None:
+def check_overrides(name: str, file: Path, overrides: tuple[str, ...]) -> None:
     """A `--set` may change anything but the field the experiment varies (it would be overwritten)."""
+    field = varied_field(name, file, overrides)
     for override in overrides:
-        if override.split("=", 1)[0].strip() == VARIED_FIELD.get(name):
-            raise ValueError(f"--set {override}: the {name} experiment sets {VARIED_FIELD[name]} itself")
+        if override.split("=", 1)[0].strip() == field:
+            raise ValueError(f"--set {override}: the {name} experiment sets {field} itself")
 
 
 def run_experiment(name: str, file: Path, out: Path, workers: int, seed: int = 0, cache_dir: Path | None = None,
@@ -259,7 +280,7 @@ def run_experiment(name: str, file: Path, out: Path, workers: int, seed: int = 0
     `overrides` (`--set`) change the file for the learning and for every variation alike; each
     variation's own field is applied after them. They may not set the field the experiment varies.
     """
-    check_overrides(name, overrides)
+    check_overrides(name, file, overrides)
     varied = chosen(variations(name, file, overrides), only)  # a bad name fails before anything runs
     check_outputs(name, out)  # a file of the user's in the way: refused before any work, nothing written
     out.mkdir(parents=True, exist_ok=True)
@@ -277,7 +298,7 @@ def run_experiment(name: str, file: Path, out: Path, workers: int, seed: int = 0
 
 
 CSV_FIELDS = ("variation", "status", "controller_status", "jacobians", "jacobians_probed", "iterations",
-              "sim_time_s", "dx_m", "dy_m", "dz_m", "tilt_deg", "final_error", "seed", "reason")
+              "sim_time_s", "dx_m", "dy_m", "dz_m", "tilt_deg", "final_error", "seed", "reason", "cube_moved")
 ROBUSTNESS_FIELDS = ("seed", "offset_x_mm", "offset_y_mm", "yaw_deg", "run_status", "skill", "status",
                      "jacobians_probed", "jacobians_reused", "ticks", "dx_mm", "dy_mm", "dz_mm", "turn_deg",
                      "tilt_deg", "reason", "run_reason")
@@ -330,9 +351,14 @@ def write_outputs(name: str, out: Path, rows: list[dict[str, Any]], learnt: dict
 
 def summary_table(name: str, rows: list[dict[str, Any]], learnt: dict[str, Any]) -> str:
     ok = sum(r["status"] == "SUCCESS" for r in rows)
+    said = sum(r["controller_status"] == "SUCCESS" for r in rows)
+    false_successes = sum(r["controller_status"] == "SUCCESS" and not r.get("cube_moved") for r in rows)
+    missed = sum(r["controller_status"] != "SUCCESS" and r.get("cube_moved") for r in rows)
     lines = [f"**{name}**: {ok}/{len(rows)} succeeded. Learning run: {learnt['status']}, "
              f"{learnt['jacobians_probed']} Jacobians probed, {learnt['iterations']} iterations, object "
              f"{_mm(learnt['dx_m'])} mm along x.", "",
+             f"The controller said SUCCESS {said} times; {false_successes} of them false (the cube did not move as "
+             f"demonstrated). It failed {missed} times with the cube moved as demonstrated.", "",
              "| variation | status (by the cube) | controller | Jacobians (probed) | iterations | sim s | "
              "cube Δx mm | tilt ° | note |",
              "|---|---|---|---|---|---|---|---|---|"]
@@ -375,7 +401,8 @@ def plot(name: str, path: Path, rows: list[dict[str, Any]]) -> None:
                 ax.axhline(target + sign * thresholds[0], color="red", lw=1, ls=":",
                            label="success threshold" if sign > 0 else None)
     ax.set_xlabel("iteration (control ticks, 5 Hz)")
-    ax.set_ylabel(f"{PLOT_DIM} Δs (normalised; each\nvariation shifted onto one target)")
+    dim = next((r["plotted_dim"] for r in rows if r.get("plotted_dim")), "Δs")
+    ax.set_ylabel(f"{dim} Δs (normalised; each\nvariation shifted onto one target)")
     ax.set_title(f"shift: {name} (dashed, ✘: failed, judged by the cube)")
     ax.legend(fontsize=6, ncol=2, loc="best")
     fig.tight_layout()
@@ -403,10 +430,14 @@ def _robust_job(job: tuple[str, int, str | None, str, tuple[str, ...]]) -> list[
     base = load_sequence(Path(file), overrides)
     memories = [f"skills.{n}.memory={Path(folder) / f'seed{seed}-{n}.npz'}" for n, spec in base.skills.items()
                 if isinstance(spec, FunnelSpec) and spec.target_from is None]
-    ox, oy, oz = base.head.scene.cube_offset_m  # perturbed around the file's own start
-    sequence = load_sequence(Path(file), [*overrides, f"scene.cube_offset_m=[{ox + x}, {oy + y}, {oz}]",
-                                          "scene.start_jitter_m=0",  # the sweep's own perturbation only
-                                          f"scene.cube_yaw_deg={base.head.scene.cube_yaw_deg + yaw}", *memories])
+    start = base.task.start_fields
+    if start is None:
+        raise ValueError(f"the {base.task.name} task declares no start to perturb (Task.start_fields)")
+    ox, oy, oz = getattr(base.head.scene, start.offset)  # perturbed around the file's own start
+    turned = getattr(base.head.scene, start.yaw_deg) + yaw
+    sequence = load_sequence(Path(file), [*overrides, f"scene.{start.offset}=[{ox + x}, {oy + y}, {oz}]",
+                                          f"scene.{start.jitter}=0",  # the sweep's own perturbation only
+                                          f"scene.{start.yaw_deg}={turned}", *memories])
     report = _run_sequence(sequence, RunOptions(seed=seed, cache_dir=Path(cache) if cache else None, fresh=True,
                                                echo=lambda line: None))
     rows = []

@@ -15,8 +15,7 @@ from pydantic import Field, model_validator
 from funnels.controller import Deformation
 from funnels.deformation import FreeMotionModel, Normaliser
 from funnels.plant import linear_plant
-from funnels.task import PlantNames, Task, fingers_of
-from funnels.tree.rig import Rig
+from funnels.task import PlantNames, Rig, Task, fingers_of
 from funnels.tree.schema import Demo, Fraction, SceneBase
 
 

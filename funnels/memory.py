@@ -55,6 +55,9 @@ class FunnelMemory:
     demonstrations: dict[str, str] = field(default_factory=dict)  # skill -> its demo, scene and grasp (JSON)
     fingerprint: str = ""
     normaliser_fallback: list[str] = field(default_factory=list)  # sensors whose range is nominal, not measured
+    # the sensors a tuple is found by (None: all). The paper keys its shift on the thumb's bend sensors and the
+    # ring and thumb strains; a skill's `key_dims` sets it for a run (the stored s and Δs are whole vectors)
+    key_sensors: tuple[str, ...] | None = None
     _tree: cKDTree | None = field(default=None, repr=False)
     _keys: np.ndarray | None = field(default=None, repr=False)
     _projection: tuple[np.ndarray, np.ndarray] | None = field(default=None, repr=False)
@@ -68,9 +71,20 @@ class FunnelMemory:
     def __len__(self) -> int:
         return len(self.s)
 
+    @property
+    def key_rows(self) -> list[int]:
+        return list(range(len(self.sensors))) if self.key_sensors is None else \
+            [self.sensors.index(name) for name in self.key_sensors]
+
+    def key_by(self, sensors: tuple[str, ...] | None) -> None:
+        """Find tuples by these sensors' (s, Δs) from now on (None: by all); the index is built again."""
+        if sensors != self.key_sensors:
+            self.key_sensors, self._keys = sensors, None
+
     def key(self, s: np.ndarray, ds: np.ndarray) -> np.ndarray:
-        """The normalised (s, Δs) point a tuple is found by."""
-        return np.hstack([self.normaliser.absolute(s), self.normaliser.difference(ds)])
+        """The normalised (s, Δs) point a tuple is found by, on the key sensors."""
+        rows = self.key_rows
+        return np.hstack([self.normaliser.absolute(s)[..., rows], self.normaliser.difference(ds)[..., rows]])
 
     def add(self, s: np.ndarray, ds: np.ndarray, J: np.ndarray, skill: str = "") -> int:
         """Stores one tuple; a non-finite one is refused (it would poison every later lookup and the file)."""
@@ -132,7 +146,8 @@ class FunnelMemory:
         return within[np.argsort(distance, kind="stable")]
 
     def _build_index(self) -> None:
-        self._keys = np.hstack([self.normaliser.absolute(self.s), self.ds / self.normaliser.span])
+        rows = self.key_rows
+        self._keys = np.hstack([self.normaliser.absolute(self.s)[:, rows], (self.ds / self.normaliser.span)[:, rows]])
         if len(self) < EXACT_BELOW or self._keys.shape[1] <= PROJECTED_DIMS:
             self._projection, self._tree = None, None
             self._squared_norms = np.einsum("ij,ij->i", self._keys, self._keys)

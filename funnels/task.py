@@ -14,20 +14,25 @@ registers the analytic `linear` plant.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from functools import cache
 from importlib.metadata import entry_points
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar
 
+import numpy as np
 from pydantic import BaseModel
+from scipy.spatial.transform import Rotation
+
+from funnels.controller import Deformation
+from funnels.deformation import Normaliser
+from funnels.plant import Plant
 
 if TYPE_CHECKING:
-    from funnels.tree.rig import Rig
+    from funnels.tree.schema import Demo
 
 ENTRY_POINT_GROUP = "funnels.tasks"
-DEFAULT_TASK = "cube"
 
 
 @dataclass(frozen=True)
@@ -44,16 +49,88 @@ def fingers_of(sensors: tuple[str, ...]) -> tuple[str, ...]:
     return tuple(dict.fromkeys(s.split(".", 1)[0] for s in sensors))
 
 
+@dataclass
+class Rig:
+    plant: Plant
+    deformation: Deformation
+    fingerprint: str
+    restart: Callable[[], None]  # back to the scene's start (after a demonstration)
+    demonstrate: Callable[[Demo], list[np.ndarray]] | None = None
+    object_pose: Callable[[], tuple[np.ndarray, Rotation]] | None = None
+    true_contacts: Callable[[], dict[str, float]] | None = None
+    frame: Callable[[int, int], np.ndarray] | None = None  # an RGB frame (width, height); None: cannot render
+    finger_rows: dict[str, list[int]] = field(default_factory=dict)
+    clock: int = 0  # the executor's tick, for the records leaves keep
+    measure: Callable[[], dict[str, float]] | None = None  # what the log records every tick (forces, positions)
+    observe: Callable[[dict[str, Any], frozenset[str]], None] | None = None  # every tick's record, running names
+    summary: Callable[[], dict[str, Any]] | None = None  # what the task adds to the run's report
+    empirical: Callable[[list[np.ndarray]], tuple[Normaliser, np.ndarray]] | None = None  # see normaliser_for
+
+    def __post_init__(self) -> None:
+        sensors = tuple(self.plant.sensors)
+        self.finger_rows = {f: [i for i, s in enumerate(sensors) if s.startswith(f + ".")] for f in fingers_of(sensors)}
+
+    def close(self) -> None:
+        self.plant.close()
+
+    def normaliser_for(self, readings: list[np.ndarray]) -> tuple[Normaliser, np.ndarray]:
+        """A new funnel's normaliser: the task's empirical one over the calibration and these readings
+        (its demonstration), with which sensors fell back to nominal ranges; else the rig's own."""
+        if self.empirical is not None:
+            return self.empirical(readings)
+        return self.deformation.normaliser, np.zeros(len(self.plant.sensors), bool)
+
+    def deformation_n(self) -> np.ndarray:
+        """Normalised Δs of the present state."""
+        ds = self.deformation.state(self.plant.read(), self.plant.actuation())
+        return self.deformation.normaliser.difference(ds)
+
+    def touching(self, threshold: float) -> set[str]:
+        """Fingers whose deformation exceeds `threshold`: contact as the hand itself senses it."""
+        ds = np.abs(self.deformation_n())
+        return {f for f, rows in self.finger_rows.items() if rows and ds[rows].max() > threshold}
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A generalisation experiment of a task: one scene field set to each value of a grid in turn (the paper's
+    Fig. 5: cube widths, palm inclinations). `label` formats a value for the table, after `scale`."""
+
+    field: str  # the scene field, e.g. "cube_width_m"
+    values: tuple[float, ...]
+    label: str = "{:g}"
+    scale: float = 1.0
+
+    def label_of(self, value: float) -> str:
+        return self.label.format(value * self.scale)
+
+
+@dataclass(frozen=True)
+class StartFields:
+    """Where a task's scene puts the object's start, for the robustness sweep to perturb: an offset (x, y, z)
+    field, a turn about the palm normal (degrees), and the seed's own jitter, which the sweep sets to 0."""
+
+    offset: str
+    yaw_deg: str
+    jitter: str
+
+
 class Task:
     """One kind of scene. Subclass it, set `name`, `scene_model` and `seed_effect`, and register it.
 
-    `names` must not build a plant (it runs on every `validate`); `build_rig` may take seconds.
+    `names` must not build a plant (it runs on every `validate`); `build_rig` may take seconds. What a task's
+    experiments vary is the task's to say: `sweeps` (by experiment name), `plotted_dim` (the Δs dimension
+    Fig. 5 plots; default the funnel's first target dimension) and `start_fields` (for the robustness sweep;
+    None: its start cannot be perturbed).
     """
 
     name: ClassVar[str]
     scene_model: ClassVar[type[BaseModel]]
     seed_effect: ClassVar[str] = "nothing: the plant is deterministic"  # documented for users
     can_render: ClassVar[bool] = False  # its rigs give frames (`--record`, `funnels scene --png`)
+    sweeps: ClassVar[Mapping[str, Sweep]] = {}
+    plotted_dim: ClassVar[str | None] = None
+    start_fields: ClassVar[StartFields | None] = None
 
     def names(self, scene: Any) -> PlantNames:
         raise NotImplementedError

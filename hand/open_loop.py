@@ -9,7 +9,7 @@
   eases its swing: the cube must end on the little finger, off the ring finger, still held by the thumb.
 
 These are not the skills: they show that the funnels have something to learn. `hand/spin.py` holds the turn
-found on hand v4. All judge the cube with `motion` and read its grip with `grip`.
+found on hand v4. All judge the cube with `motion`.
 """
 
 from __future__ import annotations
@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from funnels.geometry import turn_figures_deg
 from funnels.plant import PlantFault
-from funnels.tree.rig import turn_figures_deg
 from hand.scenes import CUBE, CubeScene, CubeSceneConfig
 from hand.simulation import Pose
 from hand.spec import DEFAULT_HAND_NAME, HANDS
@@ -62,31 +62,6 @@ def motion(scene: CubeScene, start: Pose) -> CubeMotion:
     dx, dy, dz = (float(v) for v in end.position_m - start.position_m)
     return CubeMotion(dx, dy, dz, *turn_figures_deg(start.rotation, end.rotation), scene.contacts(CUBE))
 
-
-def grip(scene: CubeScene) -> dict[str, dict[str, object]]:
-    """How each finger group holds the cube, in the palm frame: its normal force, where it pushes
-    (force-weighted, from the cube's centre) and the friction it applies to the cube.
-
-    A contact below the centre whose friction pushes up, and one above it whose friction pulls down,
-    tip the cube: this is how the prescribed turn's tilt is read contact by contact.
-    """
-    client, body = scene.client, scene.objects[CUBE]
-    _, palm = scene.palm_pose_world()
-    centre = np.array(client.getBasePositionAndOrientation(body)[0])
-    sums: dict[str, list] = {}  # group → [normal force, force-weighted point, friction]
-    x = scene.world_scale  # PyBullet's lengths and forces are x times the hand's
-    for point in client.getContactPoints(bodyA=body, bodyB=scene.hand):
-        total = sums.setdefault(scene.link_group[point[4]], [0.0, np.zeros(3), np.zeros(3)])
-        total[0] += point[9] / x
-        total[1] += point[9] / x * (np.array(point[5]) - centre) / x
-        total[2] += (point[10] * np.array(point[11]) + point[12] * np.array(point[13])) / x  # on the cube (body A)
-    out = {}
-    for group, (normal_n, moment, friction) in sorted(sums.items()):
-        at = moment / normal_n if normal_n > 0 else moment
-        out[group] = {"n": round(normal_n, 2),
-                      "at_mm": [round(float(v) * 1000, 1) for v in palm.inv().apply(at)],
-                      "friction_n": [round(float(v), 2) for v in palm.inv().apply(friction)]}
-    return out
 
 
 def ramp_to(scene: CubeScene, actuation: np.ndarray, name: str, target: float, step: float) -> None:

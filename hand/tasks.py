@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable
 from pathlib import Path
+from types import MappingProxyType
 from typing import Annotated, Any, Literal
 
 import numpy as np
@@ -18,9 +19,8 @@ from scipy.spatial.transform import Rotation
 
 from funnels.controller import Deformation
 from funnels.deformation import Normaliser
-from funnels.task import PlantNames, Task, fingers_of
-from funnels.tree.loader import did_you_mean
-from funnels.tree.rig import Rig
+from funnels.names import did_you_mean
+from funnels.task import PlantNames, Rig, StartFields, Sweep, Task, fingers_of
 from funnels.tree.schema import Demo, Fraction, SceneBase
 from hand.spec import DEFAULT_HAND, DEFAULT_HAND_NAME, HANDS, HandSpec
 
@@ -128,11 +128,20 @@ def _normalisers(sim: Any, free: Any):
     return make([])[0], make
 
 
+# The paper's generalisation grids (Fig. 5): eight cube widths from 2.8 to 6 cm, twelve palm inclinations
+WIDTHS_M = (0.028, 0.032, 0.036, 0.040, 0.045, 0.050, 0.055, 0.060)
+INCLINATIONS_DEG = tuple(range(0, 360, 30))
+
+
 class CubeTask(Task):
     name = "cube"
     scene_model = CubeScene
     seed_effect = SEED_EFFECT
     can_render = True
+    sweeps = MappingProxyType({"object-size": Sweep("cube_width_m", WIDTHS_M, "{:.1f} cm", scale=100.0),
+                               "inclination": Sweep("palm_inclination_deg", INCLINATIONS_DEG, "{:g}°")})
+    plotted_dim = "ring.strain.twist"  # the paper plots the most variable strain dimension, the twist
+    start_fields = StartFields(offset="cube_offset_m", yaw_deg="cube_yaw_deg", jitter="start_jitter_m")
 
     def names(self, scene: CubeScene) -> PlantNames:
         return _hand_names(arm=False, hand=HANDS[scene.hand].spec)

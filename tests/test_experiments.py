@@ -35,14 +35,17 @@ def test_only_runs_the_named_variations_in_the_experiments_order_and_a_wrong_nam
     assert [r["variation"] for r in rows] == ["p", "q + r"]
     csv_rows = (tmp_path / "some" / "disabled.csv").read_text().splitlines()[1:]
     assert [line.split(",")[0] for line in csv_rows] == ["p", "q + r"]
-    widths = [v.label for v in chosen(variations("object-size", DATA / "linear_reach.yaml"), ("2.8", "6.0 cm"))]
+    shift = ROOT / "sequences" / "shift.yaml"  # the cube task declares the widths and inclinations it sweeps
+    widths = [v.label for v in chosen(variations("object-size", shift), ("2.8", "6.0 cm"))]
     assert widths == ["2.8 cm", "6.0 cm"]
-    assert [v.label for v in chosen(variations("inclination", DATA / "linear_reach.yaml"), ("270",))] == ["270°"]
+    assert [v.label for v in chosen(variations("inclination", shift), ("270",))] == ["270°"]
     out = tmp_path / "never"
-    assert main(["experiment", "inclination", str(DATA / "linear_reach.yaml"), "--only", "275", "--out", str(out)]) == 2
+    assert main(["experiment", "inclination", str(shift), "--only", "275", "--out", str(out)]) == 2
     said = capsys.readouterr().err
     assert "--only '275' is not one of its variations" in said and "270°" in said
     assert not out.exists()  # refused before anything ran
+    assert main(["experiment", "object-size", str(DATA / "linear_reach.yaml"), "--out", str(out)]) == 2
+    assert "the linear task has no object-size experiment" in capsys.readouterr().err and not out.exists()
     assert main(["experiment", "robustness", str(DATA / "linear_reach.yaml"), "--only", "p"]) == 2
 
 
@@ -192,3 +195,21 @@ def test_more_workers_than_jobs_start_no_idle_processes(monkeypatch):
     assert experiments.map_jobs(abs, [-1, -2, -3], 8) == [1, 2, 3]
     assert started == [3]
     assert experiments.map_jobs(abs, [-4], 8) == [4] and started == [3]  # one job: in this process
+
+
+def test_the_summary_counts_the_controllers_false_successes_and_the_moves_it_failed_to_see():
+    from funnels.experiments import summary_table
+
+    def row(label: str, controller: str, moved: bool) -> dict:
+        status = "SUCCESS" if controller == "SUCCESS" and moved else "FAILURE"
+        return {"variation": label, "status": status, "controller_status": controller, "cube_moved": moved,
+                "reason": "", "jacobians": 1, "jacobians_probed": 0, "iterations": 6, "sim_time_s": 1.2,
+                "dx_m": 0.009 if moved else 0.001, "tilt_deg": 5.0}
+
+    rows = [row("a", "SUCCESS", True), row("b", "SUCCESS", False), row("c", "FAILURE", True),
+            row("d", "FAILURE", False)]
+    learnt = {"status": "SUCCESS", "jacobians_probed": 1, "iterations": 25, "dx_m": 0.0087}
+    table = summary_table("object-size", rows, learnt)
+    assert table.startswith("**object-size**: 1/4 succeeded.")
+    assert "The controller said SUCCESS 2 times; 1 of them false" in table
+    assert "It failed 1 times with the cube moved as demonstrated." in table

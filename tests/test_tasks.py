@@ -195,3 +195,42 @@ def test_a_frozen_run_says_when_the_memory_it_was_given_is_not_there(tmp_path):
     sequence = load_sequence(ROOT / "sequences" / "linear_demo.yaml", [f"skills.reach.memory={missing}"])
     run_sequence(sequence, RunOptions(echo=lines.append, frozen=True, fresh=True))
     assert not any("no memory" in line for line in lines)  # fresh: an empty memory is what was asked for
+
+
+def test_funnels_modules_import_one_another_without_a_loop_even_at_the_type_level():
+    """Every `import funnels.…` in the package, those under TYPE_CHECKING included, forms no cycle."""
+    import ast
+
+    graph: dict[str, set[str]] = {}
+    for path in (ROOT / "funnels").rglob("*.py"):
+        name = ".".join(path.relative_to(ROOT).with_suffix("").parts).removesuffix(".__init__")
+        imported = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("funnels"):
+                imported.add(node.module)
+            elif isinstance(node, ast.Import):
+                imported |= {alias.name for alias in node.names if alias.name.startswith("funnels")}
+        graph[name] = imported
+    done: set[str] = set()
+
+    def visit(module: str, trail: tuple[str, ...]) -> None:
+        assert module not in trail, " -> ".join((*trail[trail.index(module):], module))
+        if module in done:
+            return
+        for dependency in sorted(graph.get(module, ())):
+            visit(dependency, (*trail, module))
+        done.add(module)
+
+    for module in sorted(graph):
+        visit(module, ())
+
+
+def test_a_scene_that_names_no_task_is_an_error_naming_the_field_when_several_are_installed(tmp_path, capsys):
+    from funnels.cli import main
+
+    path = tmp_path / "no_task.yaml"
+    path.write_text("sequence: x\nscene: {cube_width_m: 0.045}\nskills:\n  g: {type: open_loop, steps: [{hold_s: 1}]}\n"
+                    "tree: g\n")
+    assert main(["validate", str(path)]) == 2
+    assert "scene.task: required field missing: the task the scene is of, one of cube, linear, table" in \
+        capsys.readouterr().err

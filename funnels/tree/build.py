@@ -17,9 +17,10 @@ from py_trees.common import ParallelPolicy
 from funnels.controller import FunnelSkill
 from funnels.jacobian import Settling
 from funnels.memory import FunnelMemory
+from funnels.task import Rig
 from funnels.tree.leaves import ConditionLeaf, FunnelLeaf, OpenLoopLeaf, RigLeaf, TickTimeout
 from funnels.tree.loader import Sequence
-from funnels.tree.rig import Rig, select_dims
+from funnels.tree.rig import select_dims
 from funnels.tree.schema import (
     ConditionSpec,
     FallbackNode,

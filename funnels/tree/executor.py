@@ -28,14 +28,16 @@ from py_trees.common import Status
 from funnels.deformation import ModelFileError
 from funnels.demo import run_actuation_demo, target_from_demonstration
 from funnels.files import ForeignFileError, atomic_write_text, npz_of_kind, refuse_foreign
+from funnels.geometry import turn_figures_deg
 from funnels.images import annotate, save_gif
 from funnels.memory import KIND as MEMORY_KIND
 from funnels.memory import FunnelMemory
 from funnels.plant import PlantFault
+from funnels.task import Rig
 from funnels.tree.build import TreeBuilder, funnel_skill, ordered_nodes, skills_the_tree_uses
 from funnels.tree.leaves import Execution, FunnelLeaf
 from funnels.tree.loader import Sequence
-from funnels.tree.rig import Rig, build_rig, turn_figures_deg
+from funnels.tree.rig import build_rig, select_dims
 from funnels.tree.schema import ActuationDemo, FunnelSpec
 from funnels.tree.status import NodeState, coloured, tick_view
 from funnels.verdict import judge
@@ -190,6 +192,8 @@ def prepare_memories(sequence: Sequence, rig: Rig, options: RunOptions, only: se
             stored = memory.demonstrations.get(name)
             provenance[name].update(normaliser_nominal_fallback=list(memory.normaliser_fallback),
                                     demonstrated_with=json.loads(stored) if stored else None)
+        if spec.key_dims:  # the sensors its stored Jacobians are found by
+            memory.key_by(select_dims(tuple(plant.sensors), spec.key_dims))
         memories[name] = by_path[path] = memory
     for name, spec in sequence.skills.items():  # funnels that share another's target share its memory
         if isinstance(spec, FunnelSpec) and spec.target_from in memories:
@@ -297,11 +301,12 @@ def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -
                for name, spec in sequence.skills.items() if isinstance(spec, FunnelSpec)}
     log.write({"record": "tree", "sequence": sequence.name, "seed": options.seed, "nodes": tree_record,
                "actuators": list(rig.plant.actuators), "funnels": funnels})  # what `funnels plot` labels
-    frames: list[np.ndarray] = []
     period = 1.0 / control.rate_hz
     view = _View(options, tree_record)
-    names_by_id = {info.id: info.name for info, _ in ordered}
-    seen_events: dict[int, int] = {}
+    recorder = _TickRecorder(builder, ordered, rig, log, view, period, options.record is not None)
+    tree = py_trees.trees.BehaviourTree(root)
+    tree.add_pre_tick_handler(recorder.before)  # the leaves' clock
+    tree.add_post_tick_handler(recorder.after)  # the log, the task's observer, the live view, the frames
     status, reason, tick, kept = "RUNNING", "", 0, True
     try:
         with options.defer_interrupts():  # the first Ctrl-C is read before the next tick
@@ -310,17 +315,7 @@ def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -
                     root.stop(Status.INVALID)
                     status, reason, tick = "INTERRUPTED", "interrupted (SIGINT)", tick - 1
                     break
-                rig.clock = tick
-                root.tick_once()
-                states = {info.id: NodeState(b.status.value, b.feedback_message) for info, b in ordered}
-                record = _tick_record(tick, tick * period, states, builder, rig, seen_events)
-                log.write(record)
-                if rig.observe is not None:
-                    rig.observe(record, frozenset(names_by_id[k] for k, v in states.items() if v.status == "RUNNING"))
-                view.show(tick, states, builder, record)
-                if options.record is not None and rig.frame is not None:
-                    running = [leaf.name for leaf in builder.leaves if leaf.status == Status.RUNNING]
-                    frames.append(annotate(rig.frame(*RECORD_SIZE), _caption(record, running)))
+                tree.tick()
                 if root.status != Status.RUNNING:
                     status = root.status.value
                     reason = root.feedback_message or _last_reason(builder)
@@ -367,8 +362,8 @@ def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -
     log.close()
     if options.report is not None:
         atomic_write_text(options.report, json.dumps(report, indent=2) + "\n")
-    if options.record is not None and frames:
-        save_gif(frames[:: max(1, len(frames) // 150)], options.record, fps=10)
+    if options.record is not None and recorder.frames:
+        save_gif(recorder.frames[:: max(1, len(recorder.frames) // 150)], options.record, fps=10)
     return report
 
 
@@ -474,6 +469,37 @@ def _report(sequence: Sequence, options: RunOptions, status: str, reason: str, t
     return {"sequence": sequence.name, "status": status, "reason": reason, "seed": options.seed, "ticks": ticks,
             "sim_time_s": round(sim_time_s, 3), "wall_time_s": round(time.perf_counter() - wall_start, 2),
             "demonstrations_recorded": recorded, "overrides": sequence.overrides, "skills": skills}
+
+
+class _TickRecorder:
+    """The tree's tick handlers (py_trees' pre- and post-tick handlers): before a tick, the leaves' clock; after
+    it, the tick's record (statuses, actuation, events, the active funnel and any that exited) to the log, the
+    task's observer, the live view and, when recording, a frame with its caption."""
+
+    def __init__(self, builder: TreeBuilder, ordered: list[tuple[Any, Any]], rig: Rig, log: _LogWriter,
+                 view: _View, period: float, recording: bool):
+        self.builder, self.ordered, self.rig, self.log, self.view = builder, ordered, rig, log, view
+        self.period, self.recording = period, recording
+        self.names_by_id = {info.id: info.name for info, _ in ordered}
+        self.seen_events: dict[int, int] = {}
+        self.frames: list[np.ndarray] = []
+        self.tick = 0
+
+    def before(self, tree: py_trees.trees.BehaviourTree) -> None:
+        self.tick += 1
+        self.rig.clock = self.tick
+
+    def after(self, tree: py_trees.trees.BehaviourTree) -> None:
+        builder, rig, tick = self.builder, self.rig, self.tick
+        states = {info.id: NodeState(b.status.value, b.feedback_message) for info, b in self.ordered}
+        record = _tick_record(tick, tick * self.period, states, builder, rig, self.seen_events)
+        self.log.write(record)
+        if rig.observe is not None:
+            rig.observe(record, frozenset(self.names_by_id[k] for k, v in states.items() if v.status == "RUNNING"))
+        self.view.show(tick, states, builder, record)
+        if self.recording and rig.frame is not None:
+            running = [leaf.name for leaf in builder.leaves if leaf.status == Status.RUNNING]
+            self.frames.append(annotate(rig.frame(*RECORD_SIZE), _caption(record, running)))
 
 
 class _View:

@@ -18,7 +18,7 @@ from funnels.controller import Deformation, FunnelController, FunnelSkill
 from funnels.controller import Status as ControllerStatus
 from funnels.demo import step_plan
 from funnels.memory import FunnelMemory
-from funnels.tree.rig import Rig
+from funnels.task import Rig
 from funnels.tree.schema import ConditionSpec, Entry, OpenLoopSpec
 
 

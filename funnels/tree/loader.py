@@ -8,7 +8,6 @@ what the schema cannot: names of skills, subtrees, actuators, sensors and finger
 
 from __future__ import annotations
 
-import difflib
 import fnmatch
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,7 +16,8 @@ from typing import Any
 import yaml
 from pydantic import TypeAdapter, ValidationError
 
-from funnels.task import DEFAULT_TASK, PlantNames, Task, UnknownTask, get_task
+from funnels.names import did_you_mean
+from funnels.task import PlantNames, Task, UnknownTask, get_task, registered_tasks
 from funnels.tree.schema import (
     NODE_KINDS,
     ActuationDemo,
@@ -129,12 +129,6 @@ class _Lines:
             if path[:n] in self.lines:
                 return self.lines[path[:n]]
         return 1
-
-
-def did_you_mean(name: str, known: Any) -> str:
-    """' (did you mean 'x'?)' for the closest known name, or nothing when none is close."""
-    close = difflib.get_close_matches(str(name), [str(k) for k in known], n=1, cutoff=0.6)
-    return f" (did you mean {close[0]!r}?)" if close else ""
 
 
 def _dotted(path: tuple[Any, ...]) -> str:
@@ -335,11 +329,18 @@ def _salvage(data: dict[str, Any]) -> tuple[SequenceHead, set[str]]:
 
 
 def _scene_of(raw: Any, errors: _Errors) -> tuple[Task | None, Any]:
-    """The scene validated by the model of the task it names (the default task when it names none)."""
+    """The scene validated by the model of the task it names (the one task installed, when it names none)."""
     if not isinstance(raw, dict):
         errors.add_at_value(("scene",), "a scene is a mapping with `task` and that task's fields")
         return None, None
-    name = raw.get("task", DEFAULT_TASK)
+    name = raw.get("task")
+    if name is None:
+        installed = tuple(registered_tasks())
+        if len(installed) != 1:
+            errors.add(("scene", "task"), f"required field missing: the task the scene is of, one of "
+                       f"{', '.join(installed) or 'none installed'}")
+            return None, None
+        name = installed[0]
     try:
         task = get_task(name) if isinstance(name, str) else get_task(repr(name))
     except UnknownTask as error:
@@ -466,10 +467,10 @@ def _check_names(skills: dict[str, Any], subtrees: dict[str, Node], tree: Node |
     for name, skill in skills.items():
         where = ("skills", name)
         if isinstance(skill, FunnelSpec):
-            for i, pattern in enumerate(skill.target_dims):
-                if not fnmatch.filter(sensors, pattern):
-                    errors.add(where + ("target_dims", i),
-                               f"{pattern!r} matches no sensor{did_you_mean(pattern, sensors)}")
+            for key in ("target_dims", "key_dims"):
+                for i, pattern in enumerate(getattr(skill, key) or []):
+                    if not fnmatch.filter(sensors, pattern):
+                        errors.add(where + (key, i), f"{pattern!r} matches no sensor{did_you_mean(pattern, sensors)}")
             check_actuators(skill.actuators, where + ("actuators",))
             if isinstance(skill.demo, ActuationDemo):
                 for part in ("lead_in", "drive"):

@@ -142,6 +142,8 @@ class FunnelSpec(Strict):
     settle_tolerance: float = Field(0.02, gt=0.0, le=1.0, description="a probe reads once the change over the "
                                     "last period is under this fraction of the change since its command")
     settle_max_periods: int = Field(8, ge=1, le=100, description="or after this many control periods")
+    key_dims: list[str] | None = Field(None, min_length=1, description="the sensors a stored Jacobian is found "
+                                       "by (their s and Δs; * and ? match); default all")
     reuse_radius: float = Field(0.5, gt=0.0, le=100.0, description="a stored Jacobian is reused only when its "
                                 "normalised (s, Δs) key lies this near the present state; else probe")
     target_from: str | None = Field(None, description="use that funnel's target and memory (the same funnel)")

@@ -7,3 +7,4 @@ skills:
     target_dims: [ring.strain.twist]
     actuators: [thumb.scaffold.3]
 tree: spin
+scene: {task: cube}  # the task whose names the file uses

@@ -5,3 +5,4 @@ skills:
 tree:
   parallel: [g, g]
   policy: all
+scene: {task: cube}  # the task whose names the file uses

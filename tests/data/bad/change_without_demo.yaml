@@ -8,3 +8,4 @@ skills:
     actuators: [thumb.tip]
     target_mode: change
 tree: shift
+scene: {task: cube}  # the task whose names the file uses

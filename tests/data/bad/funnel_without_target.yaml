@@ -6,3 +6,4 @@ skills:
     target_dims: [ring.strain.*]
     actuators: [thumb.tip]
 tree: shift
+scene: {task: cube}  # the task whose names the file uses

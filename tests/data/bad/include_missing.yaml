@@ -2,3 +2,4 @@
 sequence: x
 tree:
   sequence: [{include: nowhere.yaml}]
+scene: {task: cube}  # the task whose names the file uses

@@ -3,3 +3,4 @@ sequence: x
 skills:
   g: {type: open_loop, steps: [{set: {ring.proximal: 1.5}}]}
 tree: g
+scene: {task: cube}  # the task whose names the file uses

@@ -6,3 +6,4 @@ subtrees:
   a: {sequence: [g, b]}
   b: {sequence: [a]}
 tree: a
+scene: {task: cube}  # the task whose names the file uses

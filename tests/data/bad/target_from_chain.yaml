@@ -1,4 +1,4 @@
-# expect: 19 skills.third.target_from
+# expect: 19 skills.third.target_from ; schema-accepts: a cross-reference, which validate checks
 sequence: x
 skills:
   first:
@@ -18,3 +18,4 @@ skills:
     # a chain: second shares first's target, third would share second's
     target_from: second
 tree: {sequence: [first, second, third]}
+scene: {task: cube}  # the task whose names the file uses

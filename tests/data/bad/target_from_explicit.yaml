@@ -1,4 +1,4 @@
-# expect: 15 skills.follow.target_from
+# expect: 15 skills.follow.target_from ; schema-accepts: a cross-reference, which validate checks
 sequence: x
 skills:
   given:
@@ -14,3 +14,4 @@ skills:
     max_ticks: 10
     target_from: given
 tree: {sequence: [given, follow]}
+scene: {task: cube}  # the task whose names the file uses

@@ -9,3 +9,4 @@ skills:
       - thumb.tip
       - thumb.tipp
 tree: shift
+scene: {task: cube}  # the task whose names the file uses

@@ -2,6 +2,7 @@
 sequence: x
 scene:
   disabled_actuators: [thumb.toe]
+  task: cube
 skills:
   g: {type: open_loop, steps: [{set: {ring.proximal: 0.0}}]}
 tree: g

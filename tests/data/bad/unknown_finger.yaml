@@ -8,3 +8,4 @@ skills:
     actuators: [thumb.tip]
     entry: {contact: [thumb, pinky]}
 tree: shift
+scene: {task: cube}  # the task whose names the file uses

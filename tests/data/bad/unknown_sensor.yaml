@@ -7,3 +7,4 @@ skills:
     target_dims: [ring.strain.bend]
     actuators: [thumb.tip]
 tree: shift
+scene: {task: cube}  # the task whose names the file uses

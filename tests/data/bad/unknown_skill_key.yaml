@@ -8,3 +8,4 @@ skills:
     actuators: [thumb.tip]
     thresold: 0.05
 tree: shift
+scene: {task: cube}  # the task whose names the file uses

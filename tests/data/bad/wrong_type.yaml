@@ -8,3 +8,4 @@ skills:
     threshold: high
     actuators: [thumb.tip]
 tree: shift
+scene: {task: cube}  # the task whose names the file uses

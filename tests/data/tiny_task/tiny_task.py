@@ -8,8 +8,7 @@ from pydantic import Field
 from funnels.controller import Deformation
 from funnels.deformation import FreeMotionModel, Normaliser
 from funnels.plant import AnalyticPlant
-from funnels.task import PlantNames, Task
-from funnels.tree.rig import Rig
+from funnels.task import PlantNames, Rig, Task
 from funnels.tree.schema import SceneBase
 
 
