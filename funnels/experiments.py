@@ -382,7 +382,8 @@ def plot(name: str, path: Path, rows: list[dict[str, Any]]) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(7.5, 4.2), dpi=140)  # 1050 px wide
+    crowded = len(rows) > 14  # the legend goes beside the plot (41 disabled sets would hide it)
+    fig, ax = plt.subplots(figsize=(11.5 if crowded else 7.5, 4.8 if crowded else 4.2), dpi=140)
     colours = plt.cm.viridis([i / max(1, len(rows) - 1) for i in range(len(rows))])
     target = next((r["target"] for r in rows if r["target"] is not None), None)
     thresholds = [r["threshold"] for r in rows if r.get("threshold")]
@@ -404,7 +405,10 @@ def plot(name: str, path: Path, rows: list[dict[str, Any]]) -> None:
     dim = next((r["plotted_dim"] for r in rows if r.get("plotted_dim")), "Δs")
     ax.set_ylabel(f"{dim} Δs (normalised; each\nvariation shifted onto one target)")
     ax.set_title(f"shift: {name} (dashed, ✘: failed, judged by the cube)")
-    ax.legend(fontsize=6, ncol=2, loc="best")
+    if crowded:
+        ax.legend(fontsize=5, ncol=2, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
+    else:
+        ax.legend(fontsize=6, ncol=2, loc="best")
     fig.tight_layout()
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", metadata={"Software": SOFTWARE})

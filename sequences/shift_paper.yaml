@@ -2,7 +2,7 @@
 # paper's six actuators (the thumb's four and the little finger's two), its target the ring finger's four
 # strain dimensions, and its memory keyed on the thumb's T2 and T3 bend sensors and the ring and thumb strains.
 # Learnt at 4.5 cm, palm up. Where it differs from the paper: our thumb's T2 and T3 are the scaffold's swing and
-# roll bend sensors (`thumb.bend.2`, `thumb.bend.3`); the paper's threshold is not given (ours: THRESHOLD below).
+# roll bend sensors (`thumb.bend.2`, `thumb.bend.3`); the paper gives no threshold (ours, 0.04: docs/results.md says why).
 # `sequences/shift.yaml` is this project's variant: two target dimensions and four actuators (docs/results.md).
 sequence: shift_paper
 scene:
@@ -19,7 +19,7 @@ skills:
     target_dims: [ring.strain.proximal, ring.strain.distal, ring.strain.twist, ring.strain.lateral]
     actuators: [thumb.tip, thumb.scaffold.1, thumb.scaffold.2, thumb.scaffold.3, little.proximal, little.distal]
     key_dims: [thumb.bend.2, thumb.bend.3, 'ring.strain.*', 'thumb.strain.*']
-    threshold: 0.03
+    threshold: 0.04
     probe_amplitude: 0.02
     max_step: 0.03
     patience: 2

@@ -132,7 +132,8 @@ def test_a_job_that_failed_on_every_attempt_is_an_error_row_and_the_others_are_k
     assert [r["status"] for r in rows][1] == "ERROR" and rows[1]["variation"] == "q"
     assert rows[0]["status"] != "ERROR" and rows[2]["status"] != "ERROR"
     written = (tmp_path / "d" / "disabled.csv").read_text().splitlines()
-    assert written[2].startswith("q,ERROR,ERROR,0,0,0,nan") and written[2].endswith("job failed twice: worker lost,False")
+    assert written[2].startswith("q,ERROR,ERROR,0,0,0,nan")
+    assert written[2].endswith("job failed twice: worker lost,False")
     assert "| q | ERROR |" in (tmp_path / "d" / "disabled.md").read_text()
     assert (tmp_path / "d" / "disabled.png").stat().st_size > 10_000  # the plot is made without the lost line
 
