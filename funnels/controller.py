@@ -27,7 +27,7 @@ from enum import Enum
 import numpy as np
 
 from funnels.deformation import AnalyticFreeModel, FreeMotionModel, Normaliser
-from funnels.jacobian import BroydenUpdate, ProbeRun, Settling, deformation_jacobian
+from funnels.jacobian import JacobianEstimator, ProbeRun, Settling, deformation_jacobian, estimator_for
 from funnels.memory import FunnelMemory
 from funnels.plant import Plant, PlantFault
 
@@ -53,7 +53,8 @@ class FunnelSkill:
     max_step: float | None = None  # per actuator and tick; default: the probe amplitude
     track: bool = False  # keep regulating after reaching the target (RUNNING until stopped from outside)
     patience: int | None = None  # ticks without progress before another Jacobian; default 1, tracking 5
-    broyden: bool = False  # refine the Jacobian after every step with Broyden's secant update
+    broyden: bool = False  # refine the Jacobian after every step with Broyden's secant update (= estimator "broyden")
+    estimator: str = "probe"  # "probe" (the paper's), "broyden", "rls" or "kalman": `funnels.jacobian.ESTIMATORS`
     target_is_change: bool = False  # `target` is a change of Δs, added to the Δs the controller starts from
     settling: Settling = field(default_factory=Settling)  # when a probe's readings count as settled
     reuse_radius: float = 0.5  # a stored Jacobian is reused only this near (normalised (s, Δs) key distance)
@@ -192,6 +193,7 @@ class FunnelController:
         self._reused_current = False
         self._error_at_choice = float("inf")
         self._best_error = float("inf")
+        self._estimator: JacobianEstimator | None = None  # refines the present J after each step, if the skill asks
 
     # ------------------------------------------------------------------ public
     @property
@@ -319,6 +321,7 @@ class FunnelController:
         if found is not None:
             self._tried.add(found)
             self._jacobian_id, self._J = found, self.memory.J[found]
+            self._estimator = estimator_for(self._estimator_name)
             self.jacobians_reused += 1
             self.events.append(Event(self.ticks, "reused", found,
                                      f"key distance {self.memory.distance(found, s, ds):.3f}"))
@@ -344,20 +347,25 @@ class FunnelController:
         self._jacobian_id = self.memory.add(s, ds, J, self.skill.name)
         self._tried.add(self._jacobian_id)
         self._J = J
+        self._estimator = estimator_for(self._estimator_name)
         self.jacobians_probed += 1
         self.events.append(Event(self.ticks, "probed", self._jacobian_id))
         self._phase = "step"
         self._progress_mark = None
 
+    @property
+    def _estimator_name(self) -> str:
+        return "broyden" if self.skill.broyden and self.skill.estimator == "probe" else self.skill.estimator
+
     def _refine(self, s: np.ndarray, ds: np.ndarray, a: np.ndarray) -> None:
-        """Broyden: the step just taken says how Δs really answered; fold that into J (raw units),
-        and keep the updated J in the memory at the state it now describes (the paper keeps every
-        computed or updated Jacobian)."""
-        if not self.skill.broyden or self._last_step is None or self._J is None:
+        """An online estimator (Broyden, RLS, Kalman): the step just taken says how Δs really answered; fold
+        that into J (raw units), and keep the updated J in the memory at the state it now describes (the paper
+        keeps every computed or updated Jacobian). A new Jacobian (probed or reused) starts a new estimator."""
+        if self._estimator is None or self._last_step is None or self._J is None:
             return
         a_before, ds_before = self._last_step
         self._last_step = None
-        updated = BroydenUpdate().update(self._J, a - a_before, ds - ds_before)
+        updated = self._estimator.update(self._J, a - a_before, ds - ds_before)
         if updated is self._J or not np.all(np.isfinite(updated)):
             return
         self._J = updated
@@ -368,7 +376,7 @@ class FunnelController:
     def _step(self, a: np.ndarray, ds: np.ndarray, e: np.ndarray) -> None:
         """a ← a − α·Jᵀe on the skill's actuators; (a, Δs) are this tick's, already read."""
         assert self._J is not None
-        if self.skill.broyden:
+        if self._estimator is not None:
             self._last_step = (a.copy(), ds.copy())
         J = self.deformation.normaliser.difference(self._J)[np.ix_(self._dims, self._cols)]
         da = limit_step(step_for(self.skill.step_rule, J, e, self.skill.damping), self._max_step)

@@ -45,6 +45,81 @@ class BroydenUpdate:
         return J + np.outer(dds - J @ da, da) / norm2
 
 
+@dataclass
+class RecursiveLeastSquares:
+    """Recursive least squares with a forgetting factor over every step's (Δa, Δ(Δs)): the J that best explains
+    the recent steps, older ones weighted down by `forgetting` per step. One covariance P over the actuators
+    serves every row, since every row sees the same Δa. Starts from a probed J with `initial_variance` (per
+    squared unit of actuation: 100 lets a step of 0.02-0.03, the funnels' usual, move J by a third of what it
+    failed to explain at first; at 1 it would take a hundred steps)."""
+
+    forgetting: float = 0.9
+    initial_variance: float = 100.0
+    min_step: float = 1e-9
+    P: np.ndarray | None = None
+
+    def update(self, J: np.ndarray, da: np.ndarray, dds: np.ndarray) -> np.ndarray:
+        if self.P is None or self.P.shape != (len(da), len(da)):
+            self.P = np.eye(len(da)) * self.initial_variance
+        if float(da @ da) < self.min_step**2:
+            return J
+        Pda = self.P @ da
+        gain = Pda / (self.forgetting + float(da @ Pda))
+        self.P = (self.P - np.outer(gain, Pda)) / self.forgetting
+        return J + np.outer(dds - J @ da, gain)
+
+
+@dataclass
+class KalmanJacobian:
+    """The Jacobian's entries as the state of a Kalman filter (after Qian & Su, ICRA 2002, who estimate an image
+    Jacobian so): a random walk with process noise `process_variance` per step (the grasp changes), observed
+    through Δ(Δs) = J·Δa with `measurement_variance` (the sensors' noise, normalised). As in RLS, the rows share
+    one covariance; unlike RLS the covariance grows by the process noise, not by forgetting old steps."""
+
+    process_variance: float = 1e-3
+    measurement_variance: float = 1e-4
+    initial_variance: float = 1.0
+    min_step: float = 1e-9
+    P: np.ndarray | None = None
+
+    def update(self, J: np.ndarray, da: np.ndarray, dds: np.ndarray) -> np.ndarray:
+        if self.P is None or self.P.shape != (len(da), len(da)):
+            self.P = np.eye(len(da)) * self.initial_variance
+        self.P = self.P + np.eye(len(da)) * self.process_variance  # predict: the grasp may have changed
+        if float(da @ da) < self.min_step**2:
+            return J
+        Pda = self.P @ da
+        gain = Pda / (self.measurement_variance + float(da @ Pda))
+        self.P = self.P - np.outer(gain, Pda)
+        return J + np.outer(dds - J @ da, gain)
+
+
+ESTIMATORS = ("probe", "broyden", "rls", "kalman")
+
+
+def estimator_for(name: str) -> JacobianEstimator | None:
+    """A new online estimator by name, refining a probed J after every step; None for `probe` (the paper's:
+    the probed J is used as it is until it stops lowering the error)."""
+    if name == "probe":
+        return None
+    if name == "broyden":
+        return BroydenUpdate()
+    if name == "rls":
+        return RecursiveLeastSquares()
+    if name == "kalman":
+        return KalmanJacobian()
+    raise ValueError(f"jacobian must be one of {', '.join(ESTIMATORS)}, not {name!r}")
+
+
+def angle_deg(J: np.ndarray, reference: np.ndarray) -> float:
+    """The angle between two Jacobians as vectors (Frobenius): 0 when one is a positive multiple of the other."""
+    a, b = np.ravel(J), np.ravel(reference)
+    denominator = float(np.linalg.norm(a) * np.linalg.norm(b))
+    if denominator <= 0.0:
+        return 90.0
+    return float(np.degrees(np.arccos(np.clip(float(a @ b) / denominator, -1.0, 1.0))))
+
+
 def probe_column(s1: np.ndarray, s2: np.ndarray, s3: np.ndarray, delta_a: float) -> np.ndarray:
     """∂s/∂a ≈ (2s² − s¹ − s³)/(2Δa)."""
     return (2.0 * s2 - s1 - s3) / (2.0 * delta_a)

@@ -71,7 +71,8 @@ def funnel_skill(name: str, spec: FunnelSpec, sequence: Sequence, target_full: n
                        spec.probe_amplitude, spec.max_step, spec.track, spec.patience, spec.broyden,
                        target_is_change=change,
                        settling=Settling(spec.settle_tolerance, max_periods=spec.settle_max_periods),
-                       reuse_radius=spec.reuse_radius, step_rule=spec.step, damping=spec.damping)
+                       reuse_radius=spec.reuse_radius, step_rule=spec.step, damping=spec.damping,
+                       estimator=spec.jacobian)
 
 
 class TreeBuilder:

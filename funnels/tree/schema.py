@@ -133,7 +133,12 @@ class FunnelSpec(Strict):
     max_step: float | None = Field(None, gt=0.0, le=1.0)
     track: bool = Field(False, description="keep regulating after success (for parallels)")
     patience: int | None = Field(None, ge=1, le=100, description="ticks without progress before a new Jacobian")
-    broyden: bool = Field(False, description="refine the Jacobian after every step (Broyden's secant update)")
+    broyden: bool = Field(False, description="refine the Jacobian after every step (Broyden's secant update); "
+                          "the same as jacobian: broyden")
+    jacobian: Literal["probe", "broyden", "rls", "kalman"] = Field(
+        "probe", description="how the funnel's Jacobians are estimated: probe (explore and return, the paper's), "
+                             "or a probe refined after every step by broyden, rls (recursive least squares with "
+                             "forgetting) or kalman (the entries as a Kalman filter's state)")
     step: Literal["transpose", "columns", "damped"] = Field(
         "transpose", description="transpose: a ← a − α·Jᵀe with Buss's α (the paper); columns: the same on J with "
                                  "unit columns, so a weak actuator takes its share; damped: damped least squares")
@@ -155,6 +160,8 @@ class FunnelSpec(Strict):
     def _has_target(self) -> FunnelSpec:
         if self.probe_amplitude == 0.0:
             raise ValueError("probe_amplitude must not be 0")
+        if self.broyden and self.jacobian not in ("probe", "broyden"):
+            raise ValueError(f"broyden: true and jacobian: {self.jacobian} name two estimators: give one")
         if self.demo is None and self.target is None and self.target_from is None:
             raise ValueError("a funnel needs a target: give demo, target or target_from")
         if self.target_mode == "change" and self.demo is None and self.target_from is None:

@@ -1,0 +1,93 @@
+"""Jacobian estimators on analytic plants whose Jacobian is known: the paper's probes, and probes refined online
+from every step (Broyden, recursive least squares, Kalman), on a fixed plant and on one whose J jumps (a slip)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from funnels.controller import Deformation, FunnelController, FunnelSkill, Status
+from funnels.deformation import FreeMotionModel, Normaliser
+from funnels.jacobian import ESTIMATORS, KalmanJacobian, RecursiveLeastSquares, angle_deg, estimator_for
+from funnels.memory import FunnelMemory
+from funnels.plant import AnalyticPlant
+
+J_BEFORE = np.array([[1.0, 0.3, 0.0], [0.2, 1.0, 0.4], [0.0, 0.3, 0.8]])
+J_AFTER = np.array([[0.4, 0.9, 0.0], [-0.6, 0.5, 0.3], [0.2, 0.0, 1.0]])  # 33° away: the grasp slipped
+
+
+@pytest.mark.parametrize("estimator", [RecursiveLeastSquares(), KalmanJacobian()], ids=["rls", "kalman"])
+def test_an_online_estimator_recovers_the_true_jacobian_from_steps_alone(estimator):
+    """From a J 60° wrong, random steps of 0.02 and their exact answers bring it within 10° of the truth."""
+    rng = np.random.default_rng(0)
+    J = np.array([[0.2, 1.0, 0.0], [1.0, 0.0, 0.5], [0.5, 0.2, 0.0]])
+    assert angle_deg(J, J_BEFORE) > 45.0
+    for _ in range(40):
+        da = rng.normal(0.0, 0.02, 3)
+        J = estimator.update(J, da, J_BEFORE @ da)
+    assert angle_deg(J, J_BEFORE) < 10.0, angle_deg(J, J_BEFORE)
+
+
+def test_an_estimator_is_made_by_name_and_a_wrong_name_is_refused():
+    assert estimator_for("probe") is None
+    assert {type(estimator_for(n)).__name__ for n in ESTIMATORS[1:]} == {"BroydenUpdate", "RecursiveLeastSquares",
+                                                                       "KalmanJacobian"}
+    with pytest.raises(ValueError, match="jacobian must be one of"):
+        estimator_for("newton")
+
+
+class SlippingPlant(AnalyticPlant):
+    """s = J·a, its J jumping from J_BEFORE to J_AFTER the first time `slip_at` ticks have passed (continuous in s:
+    the reading does not jump, only how it answers the actuation)."""
+
+    def __init__(self, slip_at: int | None):
+        super().__init__(("a0", "a1", "a2"), ("s0", "s1", "s2"), self._respond, start=np.full(3, 0.2))
+        self.slip_at, self.ticks, self.J, self.pivot = slip_at, 0, J_BEFORE, np.zeros(3)
+
+    def _respond(self, a: np.ndarray) -> np.ndarray:
+        return J_BEFORE @ self.pivot + self.J @ (a - self.pivot)
+
+    def advance(self, seconds: float) -> None:
+        super().advance(seconds)
+        self.ticks += 1
+        if self.ticks == self.slip_at:
+            self.pivot, self.J = self.actuation(), J_AFTER
+
+
+def _reach(estimator: str, slip_at: int | None) -> tuple[FunnelController, SlippingPlant]:
+    plant = SlippingPlant(slip_at)
+    free = FreeMotionModel(plant.actuators, plant.sensors, [], [], np.zeros(3), "analytic")
+    normaliser = Normaliser(np.zeros(3), np.ones(3))
+    target = J_BEFORE @ np.array([0.6, 0.5, 0.55])
+    skill = FunnelSkill("reach", plant.sensors, plant.actuators, target, threshold=0.002, max_ticks=300,
+                        max_step=0.02, probe_amplitude=0.02, estimator=estimator)
+    controller = FunnelController(plant, skill, Deformation(free, normaliser), FunnelMemory(plant.sensors,
+                                                                                           plant.actuators, normaliser))
+    while controller.tick() is Status.RUNNING:
+        plant.advance(0.2)
+    return controller, plant
+
+
+@pytest.mark.parametrize("estimator", ESTIMATORS)
+def test_on_a_fixed_plant_every_estimator_reaches_the_target_with_one_probe(estimator):
+    controller, _ = _reach(estimator, slip_at=None)
+    assert controller.status is Status.SUCCESS, controller.reason
+    assert controller.jacobians_probed == 1
+    assert angle_deg(controller.memory.J[-1], J_BEFORE) < 1.0  # the probe is exact on an exact plant
+
+
+def test_after_a_slip_the_online_estimators_follow_the_new_jacobian_and_the_probes_must_probe_again():
+    """The paper's weakness it names itself: when the grasp slips mid-skill, the probed J is stale. The probe-only
+    funnel probes again once the error stops falling; the online estimators fold the slip into J step by step."""
+    outcomes = {name: _reach(name, slip_at=12) for name in ESTIMATORS}
+    for name, (controller, plant) in outcomes.items():
+        assert controller.status is Status.SUCCESS, (name, controller.reason)
+        assert plant.ticks > plant.slip_at, name  # the slip happened while the funnel worked
+    probe, _ = outcomes["probe"]
+    assert probe.jacobians_probed >= 2  # its first J went stale
+    assert angle_deg(probe.memory.J[0], J_AFTER) > 20.0
+    for name in ("rls", "kalman"):
+        controller, _ = outcomes[name]
+        assert controller.jacobians_probed == 1, name  # no second probe
+        assert controller.jacobians_updated > 0, name
+        assert angle_deg(controller.memory.J[-1], J_AFTER) < angle_deg(controller.memory.J[0], J_AFTER), name
