@@ -27,7 +27,7 @@ EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 # funnels.experiments.EXPERIMENTS and the two that run otherwise (a test holds them equal); named
 # here so that `--help` and an unknown name's error list them all without importing the experiments
 SET_HELP = "override a field by dotted path, e.g. scene.cube_width_m=0.05 (repeatable)"
-EXPERIMENT_NAMES = ("object-size", "inclination", "disabled", "table-sliding", "robustness")
+EXPERIMENT_NAMES = ("object-size", "inclination", "disabled", "table-sliding", "robustness", "estimators")
 
 
 def _load(args: argparse.Namespace, file: str | None = None):
@@ -231,21 +231,22 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     from rich.progress import Progress
 
     from funnels.experiments import check_overrides, chosen, run_experiment, run_table_sliding, the_funnel, variations
+    from funnels.tree.schema import FunnelSpec
 
     if args.set and args.name == "table-sliding":
         print("funnels experiment table-sliding: --set is not taken (it runs two files and three objects)",
               file=sys.stderr)
         return EXIT_BAD_INPUT
     if args.cluster is not None:
-        if args.name == "table-sliding":
-            print("funnels experiment table-sliding: --cluster is not taken (six runs: use --workers)", file=sys.stderr)
+        if args.name in ("table-sliding", "estimators"):
+            print(f"funnels experiment {args.name}: --cluster is not taken (use --workers)", file=sys.stderr)
             return EXIT_BAD_INPUT
         try:
             import ray  # noqa: F401
         except ImportError:
             print("funnels experiment: --cluster needs Ray: pip install 'funnels[cluster]'", file=sys.stderr)
             return EXIT_BAD_INPUT
-    if args.only and args.name in ("table-sliding", "robustness"):
+    if args.only and args.name in ("table-sliding", "robustness", "estimators"):
         print(f"funnels experiment {args.name}: --only is not taken (it names a variation of object-size, "
               "inclination or disabled)", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -274,6 +275,22 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         print(json.dumps({"experiment": "robustness", "succeeded": succeeded, "variations": args.seeds,
                           "seeds": args.seeds, "runs_succeeded": succeeded,  # the older names, kept
                           "csv": str(out / "robustness.csv"), "table": str(out / "robustness.md")}))
+        return EXIT_OK
+    if args.name == "estimators":
+        from funnels.estimators import run_estimators
+
+        sequence = _load(args)  # bad input, overrides included, exits 2 before anything runs
+        if not any(isinstance(s, FunnelSpec) for s in sequence.skills.values()):
+            print(f"funnels experiment estimators: {args.file} has no funnel skill to estimate Jacobians for",
+                  file=sys.stderr)
+            return EXIT_BAD_INPUT
+        out = args.out or Path("experiments") / args.name
+        rows = run_estimators(Path(args.file), out, args.workers or os.cpu_count() or 1, args.seeds, args.cache,
+                              tuple(args.set or ()))
+        print(json.dumps({"experiment": "estimators", "runs": len(rows),
+                          "succeeded": {e: sum(r["status"] == "SUCCESS" for r in rows if r["estimator"] == e)
+                                        for e in dict.fromkeys(r["estimator"] for r in rows)},
+                          "csv": str(out / "estimators.csv"), "table": str(out / "estimators.md")}))
         return EXIT_OK
     _load(args)  # bad input, overrides included, exits 2 before anything runs
     overrides = tuple(args.set or ())
@@ -474,7 +491,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("name", choices=EXPERIMENT_NAMES, metavar="NAME", help=" | ".join(EXPERIMENT_NAMES))
     p.add_argument("file", help="a sequence with one funnel skill, e.g. sequences/shift.yaml "
                                 "(robustness: any cube sequence)")
-    p.add_argument("--seeds", type=_counting(1), default=10, help="robustness: perturbed starts (±3 mm, ±5°)")
+    p.add_argument("--seeds", type=_counting(1), default=10, help="robustness, estimators: starts "
+                   "(seeds other than 0 perturbed ±3 mm, ±5° where the task says how)")
     p.add_argument("--workers", type=_counting(1), default=None, help="processes (default: the cores); with "
                                                                   "--cluster local, Ray's CPUs")
     p.add_argument("--cluster", metavar="ADDRESS", default=None,

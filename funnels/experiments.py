@@ -305,6 +305,9 @@ ROBUSTNESS_FIELDS = ("seed", "offset_x_mm", "offset_y_mm", "yaw_deg", "run_statu
 SLIDE_FIELDS = ("sequence", "object", "status", "distance_m", "target_n", "mean_n", "min_n", "max_n", "in_band",
                 "contact_lost_ticks", "max_penetration_m")
 SLIDE_OBJECTS = ("low", "mid", "tall")
+ESTIMATOR_FIELDS = ("estimator", "seed", "skill", "status", "controller_status", "ticks", "probe_ticks",
+                    "jacobians_probed", "jacobians_reused", "jacobians_updated", "dx_mm", "dy_mm", "dz_mm", "tilt_deg",
+                    "jacobian_angle_deg", "reason")  # `funnels.estimators`
 
 
 def _csv_of(fields: tuple[str, ...]) -> Recogniser:
@@ -317,6 +320,10 @@ def experiment_outputs(name: str, out: Path) -> list[tuple[Path, Recogniser, str
     if name == "robustness":
         return [(out / "robustness.csv", _csv_of(ROBUSTNESS_FIELDS), "robustness CSV"),
                 (out / "robustness.md", starts_with("**robustness**"), "robustness table")]
+    if name == "estimators":
+        return [(out / "estimators.csv", _csv_of(ESTIMATOR_FIELDS), "estimators CSV"),
+                (out / "estimators.md", starts_with("**estimators**"), "estimators table"),
+                (out / "estimators.png", picture_of_ours, "estimators plot")]
     if name == "table-sliding":
         return [(out / "table-sliding.csv", _csv_of(SLIDE_FIELDS), "table-sliding CSV"),
                 (out / "table-sliding.png", picture_of_ours, "table-sliding plot"),
@@ -325,6 +332,16 @@ def experiment_outputs(name: str, out: Path) -> list[tuple[Path, Recogniser, str
             (out / f"{name}.md", starts_with(f"**{name}**"), f"{name} table"),
             (out / f"{name}.png", picture_of_ours, f"{name} plot"),
             (out / "memory-learnt.npz", memory, "funnel memory")]
+
+
+def csv_text(fields: tuple[str, ...], rows: list[dict[str, Any]]) -> str:
+    """A sweep's rows as CSV, these fields in this order, floats to two decimals."""
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fields, lineterminator="\n")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: (f"{row[k]:.2f}" if isinstance(row[k], float) else row[k]) for k in fields})
+    return buffer.getvalue()
 
 
 def check_outputs(name: str, out: Path) -> None:
@@ -499,12 +516,7 @@ def run_robustness(file: Path, out: Path, seeds: int, workers: int, cache_dir: P
     rows: list[dict[str, Any]] = []
     for job, result in zip(jobs, results, strict=True):
         rows += [_robust_error_row(result, job[1])] if isinstance(result, JobError) else result
-    buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, ROBUSTNESS_FIELDS, lineterminator="\n")
-    writer.writeheader()
-    for row in rows:
-        writer.writerow({k: (f"{row[k]:.2f}" if isinstance(row[k], float) else row[k]) for k in ROBUSTNESS_FIELDS})
-    _write("robustness", out, "robustness.csv", buffer.getvalue())
+    _write("robustness", out, "robustness.csv", csv_text(ROBUSTNESS_FIELDS, rows))
     _write("robustness", out, "robustness.md", robustness_table(rows, seeds, overrides))
     return rows
 

@@ -127,6 +127,37 @@ def linear_plant(J: np.ndarray, offset: np.ndarray | None = None, start: np.ndar
                          lambda a: b + J @ a, start)
 
 
+class SlippingLinearPlant(AnalyticPlant):
+    """s = J·a until `after_s` of plant time, then the grasp slips: from there on s answers the actuation through
+    `J_after` instead, continuously (s does not jump, only its Jacobian does). It stands in for the paper's slip,
+    which makes a probed Jacobian stale mid-skill."""
+
+    def __init__(self, J: np.ndarray, J_after: np.ndarray, after_s: float, start: np.ndarray | None = None,
+                 actuators: tuple[str, ...] | None = None, sensors: tuple[str, ...] | None = None):
+        n_s, n_a = np.shape(J)
+        self.J_before, self.J_after, self.after_s = np.asarray(J, float), np.asarray(J_after, float), after_s
+        self._pivot: np.ndarray | None = None  # the actuation the slip happened at
+        super().__init__(actuators or tuple(f"a{i}" for i in range(n_a)), sensors or tuple(f"s{i}" for i in range(n_s)),
+                         self._respond, start)
+
+    def _respond(self, a: np.ndarray) -> np.ndarray:
+        if self._pivot is None:
+            return self.J_before @ a
+        return self.J_before @ self._pivot + self.J_after @ (a - self._pivot)
+
+    def jacobian_now(self) -> np.ndarray:
+        return self.J_before if self._pivot is None else self.J_after
+
+    def reset(self, seed: int | None = None) -> np.ndarray:
+        self._pivot = None
+        return super().reset(seed)
+
+    def advance(self, seconds: float) -> None:
+        super().advance(seconds)
+        if self._pivot is None and self.time_s >= self.after_s - 1e-9:
+            self._pivot = self.actuation()
+
+
 class FirstOrderLag:
     """A wrapper that makes an analytic plant slow: its actuation x follows the command through a
     first-order lag of `tau_s`, integrated exactly, and it reads g(x).

@@ -142,6 +142,11 @@ class Task:
     def build_rig(self, scene: Any, seed: int, cache_dir: Path | None, show_progress: bool) -> Rig:
         raise NotImplementedError
 
+    def true_jacobian(self, scene: Any, time_s: float) -> np.ndarray | None:
+        """∂Δs/∂a of the scene's plant at `time_s`, sensors × actuators, where it is known exactly (an analytic
+        plant's); None where it is not (a simulator's, a real hand's): the estimators experiment's reference."""
+        return None
+
 
 class UnknownTask(LookupError):
     def __init__(self, name: str, known: tuple[str, ...]):

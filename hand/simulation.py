@@ -9,7 +9,7 @@ holds a joint. The valves move the air masses at a bounded rate between sub-step
 above 0.1 m): inside PyBullet every length is X times longer, forces X and torques and inertias X²
 times larger, masses and times unchanged, so the motion is the same in the hand's own units. Every
 method here takes and returns the hand's units (metres, newtons); only what is handed to PyBullet is
-scaled (issue 14, item 1: `benchmarks/step_response.py --world-scale`).
+scaled (`benchmarks/step_response.py --world-scale`).
 """
 
 from __future__ import annotations

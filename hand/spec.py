@@ -134,7 +134,7 @@ class SideBendSpec:
     pinch: with the thumb's swing pushing the near face one way and these pads the far face the other, the
     pinched cube gets the couple a spin needs (docs/experiments.md, "Spin"). At the largest air mass the default
     chamber applies 250 kPa · 1.75 cm² · 8 mm = 0.35 N·m at each knot, twice a bend chamber's 0.18 N·m; v4's
-    are smaller since session 19 (`HAND_V4`), because the default's 0.2 steps jolt the pinched cube.
+    are smaller (`HAND_V4`), because the default's 0.2 steps jolt the pinched cube.
     """
 
     name: str  # actuator name, e.g. "middle.side"
@@ -150,7 +150,7 @@ class Materials:
     """Contact and friction: silicone on a plastic cube.
 
     Bullet multiplies the two bodies' coefficients. The fingers and the cube carry SoMoGym's values
-    for its in-hand task (issue 14's anchor: 3 on the fingers, 1.2 on the cube), so silicone grips
+    for its in-hand task (3 on the fingers, 1.2 on the cube), so silicone grips
     the cube with 3.6. At 1.0 against 1.0 the thumb's push turned the pinched cube under the ring pad
     before the pad had carried it 5 mm, at 240-300° of palm inclination and from starts turned
     counter-clockwise (docs/experiments.md: inclination 9/12 then, 12/12 now).

@@ -1,24 +1,21 @@
-"""Item 5 (a) on hand v4: the pinched cube turned 90° counter-clockwise, open loop, judged by the cube.
+"""The pinched cube turned 90° counter-clockwise on hand v4 (and v5), open loop, judged by the cube.
 
-Hand v4 is v3 with a side chamber on the middle and the ring finger (`hand.spec.SideBendSpec`). From v4's
-pinch (v3's: the thumb pad on the cube's near face, the middle and ring pads on its far face), the path ramps
-both side chambers and the thumb's swing (with its roll, flex and tip) together over `ramp_s`, then holds them:
+Hand v4 is v3 with a side chamber on the middle and the ring finger (`hand.spec.SideBendSpec`). From the pinch
+(the thumb pad on the cube's near face, the middle and ring pads on its far face), a path (`SpinPath`) ramps both
+side chambers and the thumb's swing (with its roll, flex and tip) together over `ramp_s`, then holds them:
 - the swing carries the thumb's pad along the near face towards the little finger (+x);
 - the side chambers carry the middle and ring pads along the far face towards the index finger (−x).
 
-The two make the couple about the palm normal that a turn about the cube's centre needs (issue 14's first
-hint); v3's fingers have no such motion (their abduction bellows turn the pinched cube under 1°,
-docs/experiments.md). The pads give as the diagonal comes round (issue 14's second hint) because the
-fingers are soft. The cube is judged `hold_s` after the ramp with the actuation still held: the turn is
-kept by the pads that made it. Ramped back to the grasp's actuation the cube turns back with them (session 17's
-path on the 1.75 cm² side chambers: from +83.4° to +2.5° at 4.5 cm): the pads never slip.
+The two make the couple about the palm normal that a turn about the cube's centre needs; v3's fingers have no
+such motion (their abduction bellows turn the pinched cube under 1°). The pads give as the diagonal comes round
+because the fingers are soft. The cube is judged `hold_s` after the ramp with the actuation still held: the turn
+is kept by the pads that made it; ramped back to the grasp's actuation the cube turns back with them.
 
-`width_paths` and `eased` (session 18) found a path of its own for other widths (`SPIN_BY_WIDTH`: 4.0 cm, and
-2.8 cm eased back after the ramp; none at 3.6 or from 5.0 cm up); since session 20 also 4.2 cm, and 4.3 cm by steps
-about it (`scripts/spin_side_bend.py --search local`). `width_paths` and `local_paths`, judged by the
-worst of three widths, are the deterministic search that chose `V4_SPIN` (`candidates` and `refinements` the
-first one, at one width); `python scripts/spin_side_bend.py` runs them.
-These paths are not the spin skill: they show that the plant can do what the spin funnel must learn.
+`SPIN_BY_WIDTH` holds a path for each width it was found at (2.8 and 4.0-4.5 cm; none at 3.6 cm or from 5.0 cm
+up). `candidates`/`refinements` (a grid), `width_paths` and `local_paths` (random paths and steps about one) are
+the deterministic searches that found them; `python scripts/spin_side_bend.py` runs them and `--replay` replays
+the kept ones. These paths show what the plant can do; `sequences/cube_reconfiguration.yaml` turns the cube on
+hand v5 with a path of the same family.
 """
 
 from __future__ import annotations
@@ -36,7 +33,7 @@ SWING, ROLL, FLEX, TIP = "thumb.scaffold.2", "thumb.scaffold.3", "thumb.scaffold
 SIDES = ("middle.side", "ring.side")
 TICK_S = 0.5  # the ramp's set-points, as a slow operator's: the plant settles within each
 EASE_S = 2.0  # how long a path's ease back takes (`SpinPath.ease`)
-# Issue 14, item 5 (a): 90° ± 10° counter-clockwise, tilted under 10°, the centre moved under 1 cm, held.
+# A turn: 90° ± 10° counter-clockwise, tilted under 10°, the centre moved under 1 cm, held.
 TURN_DEG, TURN_TOLERANCE_DEG, MAX_TILT_DEG, MAX_DRIFT_M = 90.0, 10.0, 10.0, 0.01
 LET_GO_MARGIN = -100.0  # below any held cube's: at worst 270° from the turn (−26), tilted 180° (−17)
 
@@ -55,7 +52,7 @@ class SpinPath:
     ramp_s: float = 10.0
     hold_s: float = 2.0
     # Then, if > 0, ease this fraction of the way back to the grasp over `EASE_S` and hold `hold_s` again: a cube
-    # that snapped past the turn settles onto its new faces in the pinch (session 18: the 2.8 cm cube).
+    # that snapped past the turn settles onto its new faces in the pinch (the 2.8 cm cube).
     ease: float = 0.0
 
     def target(self, actuators: tuple[str, ...], grasp: np.ndarray, hand: str) -> np.ndarray:
@@ -85,8 +82,8 @@ class SpinOutcome:
 
     @property
     def margin(self) -> float:
-        """How far inside item 5 (a) the cube ended, in units of each limit (negative: outside). A cube let go
-        ranks below every held one (session 17 gave it −1, above a held cube turned 63° of 90°: 1 − 27/10)."""
+        """How far inside the turn's limits the cube ended, in units of each limit (negative: outside). A cube let
+        go ranks below every held one (at −1 it would rank above a held cube turned 63° of 90°: 1 − 27/10)."""
         if self.end is None or not self.end.held:
             return LET_GO_MARGIN
         return min(1.0 - abs(self.end.yaw_deg - TURN_DEG) / TURN_TOLERANCE_DEG,
@@ -138,8 +135,8 @@ def replay_spin(path: SpinPath, width_m: float = 0.045, hand: str = "v4",
         scene.close()
 
 
-# The first search (session 17, `scripts/spin_side_bend.py --search grid`): the side chambers and the swing only,
-# judged at 4.5 cm. Its best turns the cube there and nowhere else (docs/experiments.md).
+# The first search: the side chambers and the swing only, judged at 4.5 cm. Its best turns the cube there and
+# nowhere else.
 SIDE_LEVELS = (0.5, 0.6, 0.7, 0.8)
 SWING_LEVELS = (0.2, 0.22, 0.24)
 RAMPS_S = (6.0, 10.0)
@@ -173,9 +170,8 @@ def best(outcomes: list[SpinOutcome]) -> SpinOutcome:
 GRID_SPIN = SpinPath(middle_side=0.85, ring_side=0.45, swing=0.24, ramp_s=14.0)  # the grid search's best
 
 # The second search (`--search robust`, the default): the thumb's roll, flex and tip as well, each path judged by
-# its worst of three widths, so that the turn it finds is not a single width's. Since session 19 (v4's side chambers
-# of 0.9 and 1.3 cm², which need more of their range than 1.75 did): the third search's random paths at 4.5 cm
-# (`width_paths`, below), then two rounds of random steps, each about the best so far.
+# its worst of three widths, so that the turn it finds is not a single width's: the third search's random paths
+# at 4.5 cm (`width_paths`, below), then two rounds of random steps, each about the best so far.
 ROBUST_WIDTHS_M = (0.044, 0.045, 0.046)
 ROBUST_LOCAL_SEED, ROBUST_LOCAL_PATHS = 40, 40
 ROBUST_LOCAL_STEPS = ((0.08, 0.08, 0.03, 0.04, 0.03, 0.04),  # of middle_side, ring_side, swing, roll, flex, tip
@@ -200,14 +196,13 @@ def worst_of(outcomes: list[SpinOutcome]) -> SpinOutcome:
     return min(outcomes, key=lambda o: o.margin)
 
 
-# Found by `python scripts/spin_side_bend.py` (session 19, on v4's side chambers of 0.9 and 1.3 cm²): the one of 160
-# paths that meets item 5 (a) at each of 4.4, 4.5 and 4.6 cm (docs/experiments.md). Session 17's, on 1.75 cm² chambers,
-# was (0.41, 0.59, +0.309, +0.157, −0.135, +0.119, 8 s).
+# Found by `python scripts/spin_side_bend.py`: the one of 160 paths that meets the turn's limits at each of 4.4,
+# 4.5 and 4.6 cm.
 V4_SPIN = SpinPath(middle_side=0.679, ring_side=0.831, swing=0.26, roll=0.068, flex=-0.052, tip=0.09, ramp_s=10.0)
 
 
-# The third search (`--search width`, session 18): one path per width, for item 5 (d). V4_SPIN's ranges were chosen
-# at 4.5 cm; a wider cube needs more swing (its pads travel further round it) and both side chambers over more of
+# The third search (`--search width`): one path per width. V4_SPIN's ranges were chosen at 4.5 cm; a wider cube needs
+# more swing (its pads travel further round it) and both side chambers over more of
 # their range. Random paths over these ranges, then two rounds of random steps about the best so far, then the
 # overshoots eased back (`EASES`, below), each judged at that width alone.
 WIDTH_SEED, WIDTH_PATHS, WIDTH_LOCAL_PATHS = 2, 80, 60
@@ -232,7 +227,7 @@ def width_paths(width_m: float, seed: int = WIDTH_SEED, n: int = WIDTH_PATHS) ->
     return paths
 
 
-# The width search's last stage (session 18): a cube that snapped past the turn may settle onto its new faces when the
+# The width search's last stage: a cube that snapped past the turn may settle onto its new faces when the
 # pinch eases back. Each held, flat, near path that turned the cube past the tolerance is tried with these eases.
 EASES = (0.1, 0.2, 0.35, 0.5)
 
@@ -247,22 +242,20 @@ def eased(paths: list[SpinPath]) -> list[SpinPath]:
     return [replace(p, ease=e) for p in paths for e in EASES]
 
 
-# Found by `python scripts/spin_side_bend.py --search width --widths 0.04` (session 19; 17 of its 200 paths meet item
-# 5 (a)): a path of its own turns the 4.0 cm cube (docs/experiments.md). Session 18's, on 1.75 cm² side chambers, was
-# (0.449, 0.282, +0.291, +0.042, +0.079, −0.119, 8 s).
+# Found by `python scripts/spin_side_bend.py --search width --widths 0.04` (17 of its 200 paths meet the turn's
+# limits): a path of its own turns the 4.0 cm cube.
 V4_SPIN_40 = SpinPath(middle_side=0.981, ring_side=0.394, swing=0.286, roll=0.0, flex=-0.163, tip=0.053, ramp_s=6.0)
 # At 2.8 cm the same search comes no nearer than +94.1°, 12.9 mm away, or, eased back 0.35, +103.2°, 3.5 mm. Two rounds
-# of 29 steps about that one, each eased three ways (session 19, a probe: docs/experiments.md), found this: the ramp
-# snaps the cube past the turn, and easing 0.45 of the way back settles it (session 18's, on 1.75 cm² chambers:
-# (0.241, 0.125, +0.205, 0, −0.141, −0.049, 8 s, eased 0.5)).
+# of 29 steps about that one, each eased three ways, found this: the ramp snaps the cube past the turn, and easing
+# 0.45 of the way back settles it.
 V4_SPIN_28 = SpinPath(middle_side=0.643, ring_side=0.289, swing=0.271, roll=0.0, flex=-0.193, tip=0.083, ramp_s=8.0,
                       ease=0.45)
-# Found by `python scripts/spin_side_bend.py --search width --widths 0.042` (session 20; 8 of its 200 paths meet item
-# 5 (a)): it turns the 4.1-4.25 cm cubes, which V4_SPIN tilts and V4_SPIN_40 turns short (docs/experiments.md).
+# Found by `python scripts/spin_side_bend.py --search width --widths 0.042` (8 of its 200 paths meet the turn's
+# limits): it turns the 4.1-4.25 cm cubes, which V4_SPIN tilts and V4_SPIN_40 turns short.
 V4_SPIN_42 = SpinPath(middle_side=0.894, ring_side=0.476, swing=0.287, roll=0.032, flex=-0.145, tip=0.041, ramp_s=6.0)
 # At 4.3 cm the width search comes no nearer than +78.7°, 11.7 mm away. Two rounds of `--search local` about V4_SPIN_42,
-# judged by the worst of 4.2 and 4.3 cm, found this (session 20, docs/experiments.md): it meets item 5 (a) at 4.2 and
-# 4.3 cm, but not at 4.25 or 4.35 cm; a third round, judged at 4.25, 4.3 and 4.35 cm, found none that meets it at all
+# judged by the worst of 4.2 and 4.3 cm, found this: it meets the turn's limits at 4.2 and 4.3 cm, but not at 4.25 or
+# 4.35 cm; a third round, judged at 4.25, 4.3 and 4.35 cm, found none that meets it at all
 # three (its nearest carried the centre 11.6-11.7 mm).
 V4_SPIN_43 = SpinPath(middle_side=0.937, ring_side=0.49, swing=0.31, roll=0.019, flex=-0.16, tip=0.016, ramp_s=8.0)
 # Each kept path, by the width it was found at (`scripts/spin_side_bend.py --replay --per-width`).

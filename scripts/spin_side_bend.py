@@ -1,4 +1,4 @@
-"""Item 5 (a) on hand v4: search and replay the open-loop 90° turn of the pinched cube (`hand.spin`).
+"""Search and replay the open-loop 90° turn of the pinched cube on hand v4 (`hand.spin`).
 
     python scripts/spin_side_bend.py [--workers 2] [--widths 0.044 0.045 0.046]   # the robust search (17 min)
     python scripts/spin_side_bend.py --search grid                   # the first search, at 4.5 cm only (3 min)

@@ -91,3 +91,31 @@ def test_after_a_slip_the_online_estimators_follow_the_new_jacobian_and_the_prob
         assert controller.jacobians_probed == 1, name  # no second probe
         assert controller.jacobians_updated > 0, name
         assert angle_deg(controller.memory.J[-1], J_AFTER) < angle_deg(controller.memory.J[0], J_AFTER), name
+
+
+def test_the_estimators_experiment_compares_them_on_a_slipping_plant_and_writes_its_csv_table_and_plot(tmp_path,
+                                                                                                       capsys):
+    import csv
+    import json
+    from pathlib import Path
+
+    from funnels.cli import main
+
+    slip = Path(__file__).resolve().parents[1] / "sequences" / "linear_slip.yaml"
+    out = tmp_path / "est"
+    assert main(["experiment", "estimators", str(slip), "--seeds", "1", "--workers", "1", "--out", str(out)]) == 0
+    printed = json.loads(capsys.readouterr().out.splitlines()[-1])
+    assert printed["succeeded"] == dict.fromkeys(ESTIMATORS, 1)
+    rows = {r["estimator"]: r for r in csv.DictReader((out / "estimators.csv").open())}
+    assert list(rows) == list(ESTIMATORS)
+    assert int(rows["probe"]["jacobians_probed"]) >= 2  # the slip made its first probe stale
+    for name in ("rls", "kalman"):
+        assert int(rows[name]["jacobians_probed"]) == 1 and int(rows[name]["ticks"]) < int(rows["probe"]["ticks"])
+        assert float(rows[name]["jacobian_angle_deg"]) < 20.0  # followed the slip
+    assert (out / "estimators.md").read_text().startswith("**estimators**")
+    assert (out / "estimators.png").read_bytes()[:4] == b"\x89PNG"
+    no_funnel = tmp_path / "open_loop.yaml"
+    no_funnel.write_text("sequence: g\nscene: {task: linear, sensors: [s], actuators: [p], jacobian: [[1.0]]}\n"
+                         "skills:\n  g: {type: open_loop, steps: [{hold_s: 1}]}\ntree: g\n")
+    assert main(["experiment", "estimators", str(no_funnel), "--out", str(tmp_path / "none")]) == 2
+    assert "has no funnel skill" in capsys.readouterr().err

@@ -76,7 +76,7 @@ def test_demo_refuses_a_users_file_where_the_memory_goes_before_forming_the_scen
     assert not (tmp_path / "cache").exists()  # refused before any calibration
 
 
-@pytest.mark.parametrize("experiment", ["object-size", "robustness", "table-sliding"])
+@pytest.mark.parametrize("experiment", ["object-size", "robustness", "table-sliding", "estimators"])
 def test_an_experiment_refuses_a_users_file_in_any_of_its_outputs_before_any_work(experiment, tmp_path, capsys):
     sequence = "sequences/table_sliding.yaml" if experiment == "table-sliding" else "sequences/shift.yaml"
     out = tmp_path / "out"
@@ -87,7 +87,7 @@ def test_an_experiment_refuses_a_users_file_in_any_of_its_outputs_before_any_wor
         path.write_bytes(USERS_NOTES)
         argv = ["experiment", experiment, str(ROOT / sequence), "--out", str(out), "--workers", "1",
                 "--cache", str(tmp_path / "cache")]
-        if experiment == "robustness":
+        if experiment in ("robustness", "estimators"):
             argv += ["--seeds", "1"]
         assert main(argv) == 2, what
         assert str(path) in capsys.readouterr().err, what

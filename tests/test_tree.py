@@ -606,7 +606,7 @@ def test_every_command_line_option_says_what_it_does_and_every_experiment_is_lis
 
     walk(build_parser(), "funnels")
     assert undocumented == []
-    assert (*EXPERIMENTS, "table-sliding", "robustness") == EXPERIMENT_NAMES
+    assert (*EXPERIMENTS, "table-sliding", "robustness", "estimators") == EXPERIMENT_NAMES
 
 
 def test_no_doc_cites_a_file_that_is_not_in_the_repository():

@@ -1,0 +1,162 @@
+"""`funnels experiment estimators FILE`: the Jacobian estimators compared on the same skill, judged by the object.
+
+Every funnel of the file is run with each estimator of `funnels.jacobian.ESTIMATORS` (the paper's probes, and
+probes refined online by Broyden, recursive least squares or a Kalman filter), from `seeds` starts (perturbed
+as the robustness sweep perturbs them, where the task says how), each from an empty memory. Per run and funnel
+it records what the object did, the plant interactions (control periods, and of them those spent probing), the
+Jacobians probed and refined, and, where the task knows the plant's Jacobian exactly (an analytic plant's), the
+angle between the last Jacobian the funnel measured and the true one at the run's end.
+"""
+
+from __future__ import annotations
+
+import io
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from funnels.experiments import (
+    ESTIMATOR_FIELDS,
+    START_OFFSET_M,
+    _judged_skill,
+    _run_sequence,
+    _write,
+    check_outputs,
+    csv_text,
+    map_jobs,
+    start_perturbation,
+)
+from funnels.files import SOFTWARE, atomic_write, picture_of_ours
+from funnels.jacobian import ESTIMATORS, angle_deg
+from funnels.memory import FunnelMemory
+from funnels.tree.executor import RunOptions
+from funnels.tree.loader import load_sequence
+from funnels.tree.rig import select_dims
+from funnels.tree.schema import FunnelSpec
+
+FIELDS = ESTIMATOR_FIELDS
+
+
+def _starts(sequence: Any, seed: int) -> list[str]:
+    """The overrides that move the object's start for this seed (none for seed 0, or where the task has no start)."""
+    start = sequence.task.start_fields
+    if start is None or seed == 0:
+        return []
+    x, y, yaw = start_perturbation(seed)
+    ox, oy, oz = getattr(sequence.head.scene, start.offset)
+    return [f"scene.{start.offset}=[{ox + x}, {oy + y}, {oz}]", f"scene.{start.jitter}=0",
+            f"scene.{start.yaw_deg}={getattr(sequence.head.scene, start.yaw_deg) + yaw}"]
+
+
+def _job(job: tuple[str, str, int, str | None, str, tuple[str, ...]]) -> list[dict[str, Any]]:
+    file, estimator, seed, cache, folder, overrides = job
+    base = load_sequence(Path(file), overrides)
+    funnels = [n for n, s in base.skills.items() if isinstance(s, FunnelSpec) and s.target_from is None]
+    memory = {n: Path(folder) / f"{estimator}-{seed}-{n}.npz" for n in funnels}
+    settings = [f"skills.{n}.{key}" for n in funnels for key in (f"jacobian={estimator}", "broyden=false")]
+    sequence = load_sequence(Path(file), [*overrides, *_starts(base, seed), *settings,
+                                          *(f"skills.{n}.memory={memory[n]}" for n in funnels)])
+    report = _run_sequence(sequence, RunOptions(seed=seed, cache_dir=Path(cache) if cache else None, fresh=True,
+                                               echo=lambda line: None))
+    period = 1.0 / sequence.head.control.rate_hz
+    truth = sequence.task.true_jacobian(sequence.head.scene, report["sim_time_s"])
+    rows = []
+    for skill in (s for s in report["skills"] if s["name"] in funnels):
+        status, reason = _judged_skill(sequence, skill)
+        delta = skill.get("object_delta") or {}
+        t = delta.get("translation_m", [float("nan")] * 3)
+        rows.append({"estimator": estimator, "seed": seed, "skill": skill["name"], "status": status,
+                     "controller_status": skill["status"], "ticks": skill["ticks"],
+                     "probe_ticks": round(skill.get("probe_time_s", 0.0) / period),
+                     "jacobians_probed": skill.get("jacobians_probed", 0),
+                     "jacobians_reused": skill.get("jacobians_reused", 0),
+                     "jacobians_updated": skill.get("jacobians_updated", 0),
+                     "dx_mm": t[0] * 1000, "dy_mm": t[1] * 1000, "dz_mm": t[2] * 1000,
+                     "tilt_deg": delta.get("tilt_deg", float("nan")),
+                     "jacobian_angle_deg": _angle(sequence, skill["name"], memory[skill["name"]], truth),
+                     "reason": reason})
+    return rows
+
+
+def _angle(sequence: Any, name: str, path: Path, truth: np.ndarray | None) -> float:
+    """The last Jacobian the funnel stored against the true one, on its target dimensions and actuators."""
+    if truth is None or not path.exists():
+        return float("nan")
+    memory = FunnelMemory.load(path)
+    if not len(memory):
+        return float("nan")
+    spec = sequence.skills[name]
+    sensors = tuple(sequence.names.sensors)
+    rows = [sensors.index(d) for d in select_dims(sensors, spec.target_dims)]
+    cols = [list(sequence.names.actuators).index(a) for a in spec.actuators]
+    return angle_deg(memory.J[-1][np.ix_(rows, cols)], truth[np.ix_(rows, cols)])
+
+
+def run_estimators(file: Path, out: Path, workers: int, seeds: int, cache_dir: Path | None = None,
+                   overrides: tuple[str, ...] = ()) -> list[dict[str, Any]]:
+    """Each estimator from `seeds` starts; a CSV row per run and funnel, a table and a plot."""
+    check_outputs("estimators", out)
+    out.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory() as folder:
+        jobs = [(str(file), e, k, str(cache_dir) if cache_dir else None, folder, overrides)
+                for e in ESTIMATORS for k in range(seeds)]
+        rows = [row for result in map_jobs(_job, jobs, workers) for row in result]
+    _write("estimators", out, "estimators.csv", csv_text(FIELDS, rows))
+    _write("estimators", out, "estimators.md", table(rows, seeds, load_sequence(file, overrides).task.start_fields
+                                                     is not None))
+    plot(rows, out / "estimators.png", file.name)
+    return rows
+
+
+def _mean(values: list[float]) -> str:
+    finite = [v for v in values if v == v]
+    return f"{np.mean(finite):.1f}" if finite else "n/a"
+
+
+def table(rows: list[dict[str, Any]], seeds: int, perturbed: bool) -> str:
+    start = (f"seed 0 the file's own, the others perturbed ±{START_OFFSET_M * 1000:g} mm and ±5°" if perturbed
+             else "the file's own: the task has none to perturb")
+    lines = [f"**estimators**: each from {seeds} start(s) ({start}), judged by the object.",
+             "", "| estimator | skill | succeeded | control periods (mean) | of them probing (mean) | Jacobians probed "
+             "(mean) | refined (mean) | angle to the true J, ° (mean) |", "|---|---|---|---|---|---|---|---|"]
+    for estimator in ESTIMATORS:
+        for skill in dict.fromkeys(r["skill"] for r in rows):
+            mine = [r for r in rows if r["estimator"] == estimator and r["skill"] == skill]
+            if not mine:
+                continue
+            ok = sum(r["status"] == "SUCCESS" for r in mine)
+            lines.append(f"| {estimator} | {skill} | {ok}/{len(mine)} | {_mean([r['ticks'] for r in mine])} | "
+                         f"{_mean([r['probe_ticks'] for r in mine])} | {_mean([r['jacobians_probed'] for r in mine])} "
+                         f"| {_mean([r['jacobians_updated'] for r in mine])} | "
+                         f"{_mean([r['jacobian_angle_deg'] for r in mine])} |")
+    return "\n".join(lines) + "\n"
+
+
+def plot(rows: list[dict[str, Any]], path: Path, title: str) -> None:
+    """Per estimator: the share of runs that succeeded, and the control periods spent, probing and stepping."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (success, periods) = plt.subplots(1, 2, figsize=(9, 3.4), dpi=120)
+    names = list(ESTIMATORS)
+    share = [np.mean([r["status"] == "SUCCESS" for r in rows if r["estimator"] == e] or [0.0]) for e in names]
+    probing = [np.mean([r["probe_ticks"] for r in rows if r["estimator"] == e] or [0.0]) for e in names]
+    total = [np.mean([r["ticks"] for r in rows if r["estimator"] == e] or [0.0]) for e in names]
+    success.bar(names, share, color="C2")
+    success.set_ylim(0, 1.05)
+    success.set_ylabel("runs that succeeded, by the object")
+    periods.bar(names, probing, color="C1", label="probing")
+    periods.bar(names, [t - p for t, p in zip(total, probing, strict=True)], bottom=probing, color="C0",
+                label="stepping")
+    periods.set_ylabel("control periods (mean)")
+    periods.legend(fontsize=7)
+    fig.suptitle(f"Jacobian estimators: {title}", fontsize=10)
+    fig.tight_layout()
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", metadata={"Software": SOFTWARE})
+    plt.close(fig)
+    atomic_write(path, lambda f: f.write(buffer.getvalue()), picture_of_ours, "plot")
