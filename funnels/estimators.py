@@ -26,7 +26,7 @@ from funnels.experiments import (
     check_outputs,
     csv_text,
     map_jobs,
-    start_perturbation,
+    start_overrides,
 )
 from funnels.files import SOFTWARE, atomic_write, picture_of_ours
 from funnels.jacobian import ESTIMATORS, angle_deg
@@ -36,19 +36,6 @@ from funnels.tree.loader import load_sequence
 from funnels.tree.rig import select_dims
 from funnels.tree.schema import FunnelSpec
 
-FIELDS = ESTIMATOR_FIELDS
-
-
-def _starts(sequence: Any, seed: int) -> list[str]:
-    """The overrides that move the object's start for this seed (none for seed 0, or where the task has no start)."""
-    start = sequence.task.start_fields
-    if start is None or seed == 0:
-        return []
-    x, y, yaw = start_perturbation(seed)
-    ox, oy, oz = getattr(sequence.head.scene, start.offset)
-    return [f"scene.{start.offset}=[{ox + x}, {oy + y}, {oz}]", f"scene.{start.jitter}=0",
-            f"scene.{start.yaw_deg}={getattr(sequence.head.scene, start.yaw_deg) + yaw}"]
-
 
 def _job(job: tuple[str, str, int, str | None, str, tuple[str, ...]]) -> list[dict[str, Any]]:
     file, estimator, seed, cache, folder, overrides = job
@@ -56,7 +43,8 @@ def _job(job: tuple[str, str, int, str | None, str, tuple[str, ...]]) -> list[di
     funnels = [n for n, s in base.skills.items() if isinstance(s, FunnelSpec) and s.target_from is None]
     memory = {n: Path(folder) / f"{estimator}-{seed}-{n}.npz" for n in funnels}
     settings = [f"skills.{n}.{key}" for n in funnels for key in (f"jacobian={estimator}", "broyden=false")]
-    sequence = load_sequence(Path(file), [*overrides, *_starts(base, seed), *settings,
+    moved = start_overrides(base, seed) if seed and base.task.start_fields else []  # seed 0: the file's own start
+    sequence = load_sequence(Path(file), [*overrides, *moved, *settings,
                                           *(f"skills.{n}.memory={memory[n]}" for n in funnels)])
     report = _run_sequence(sequence, RunOptions(seed=seed, cache_dir=Path(cache) if cache else None, fresh=True,
                                                echo=lambda line: None))
@@ -103,7 +91,7 @@ def run_estimators(file: Path, out: Path, workers: int, seeds: int, cache_dir: P
         jobs = [(str(file), e, k, str(cache_dir) if cache_dir else None, folder, overrides)
                 for e in ESTIMATORS for k in range(seeds)]
         rows = [row for result in map_jobs(_job, jobs, workers) for row in result]
-    _write("estimators", out, "estimators.csv", csv_text(FIELDS, rows))
+    _write("estimators", out, "estimators.csv", csv_text(ESTIMATOR_FIELDS, rows))
     _write("estimators", out, "estimators.md", table(rows, seeds, load_sequence(file, overrides).task.start_fields
                                                      is not None))
     plot(rows, out / "estimators.png", file.name)

@@ -444,6 +444,18 @@ def start_perturbation(seed: int) -> tuple[float, float, float]:
             rng.uniform(-START_YAW_DEG, START_YAW_DEG))
 
 
+def start_overrides(sequence: Any, seed: int) -> list[str]:
+    """The `--set`s that move the object's start by this seed's perturbation (`start_perturbation`), around the
+    file's own start, with the seed's own jitter off: where the sequence's task says its start is."""
+    start = sequence.task.start_fields
+    if start is None:
+        raise ValueError(f"the {sequence.task.name} task declares no start to perturb (Task.start_fields)")
+    x, y, yaw = start_perturbation(seed)
+    ox, oy, oz = getattr(sequence.head.scene, start.offset)
+    return [f"scene.{start.offset}=[{ox + x}, {oy + y}, {oz}]", f"scene.{start.jitter}=0",
+            f"scene.{start.yaw_deg}={getattr(sequence.head.scene, start.yaw_deg) + yaw}"]
+
+
 def _robust_job(job: tuple[str, int, str | None, str, tuple[str, ...]]) -> list[dict[str, Any]]:
     """The whole sequence from one perturbed start, every funnel with a fresh memory of its own."""
     file, seed, cache, folder, overrides = job
@@ -451,14 +463,7 @@ def _robust_job(job: tuple[str, int, str | None, str, tuple[str, ...]]) -> list[
     base = load_sequence(Path(file), overrides)
     memories = [f"skills.{n}.memory={Path(folder) / f'seed{seed}-{n}.npz'}" for n, spec in base.skills.items()
                 if isinstance(spec, FunnelSpec) and spec.target_from is None]
-    start = base.task.start_fields
-    if start is None:
-        raise ValueError(f"the {base.task.name} task declares no start to perturb (Task.start_fields)")
-    ox, oy, oz = getattr(base.head.scene, start.offset)  # perturbed around the file's own start
-    turned = getattr(base.head.scene, start.yaw_deg) + yaw
-    sequence = load_sequence(Path(file), [*overrides, f"scene.{start.offset}=[{ox + x}, {oy + y}, {oz}]",
-                                          f"scene.{start.jitter}=0",  # the sweep's own perturbation only
-                                          f"scene.{start.yaw_deg}={turned}", *memories])
+    sequence = load_sequence(Path(file), [*overrides, *start_overrides(base, seed), *memories])
     report = _run_sequence(sequence, RunOptions(seed=seed, cache_dir=Path(cache) if cache else None, fresh=True,
                                                echo=lambda line: None))
     rows = []

@@ -45,13 +45,21 @@ class BroydenUpdate:
         return J + np.outer(dds - J @ da, da) / norm2
 
 
+def _shared_row_correction(J: np.ndarray, P: np.ndarray, da: np.ndarray, dds: np.ndarray,
+                           noise: float) -> tuple[np.ndarray, np.ndarray]:
+    """One correction of every row of J by the step's (Δa, Δ(Δs)), with the covariance P over the actuators that
+    all rows share (they all see the same Δa): the gain P·Δa/(noise + Δaᵀ·P·Δa). Returns J and P corrected."""
+    Pda = P @ da
+    gain = Pda / (noise + float(da @ Pda))
+    return J + np.outer(dds - J @ da, gain), P - np.outer(gain, Pda)
+
+
 @dataclass
 class RecursiveLeastSquares:
     """Recursive least squares with a forgetting factor over every step's (Δa, Δ(Δs)): the J that best explains
-    the recent steps, older ones weighted down by `forgetting` per step. One covariance P over the actuators
-    serves every row, since every row sees the same Δa. Starts from a probed J with `initial_variance` (per
-    squared unit of actuation: 100 lets a step of 0.02-0.03, the funnels' usual, move J by a third of what it
-    failed to explain at first; at 1 it would take a hundred steps)."""
+    the recent steps, older ones weighted down by `forgetting` per step. Starts from a probed J with
+    `initial_variance` (per squared unit of actuation: 100 lets a step of 0.02-0.03, the funnels' usual, move J
+    by a third of what it failed to explain at first; at 1 it would take a hundred steps)."""
 
     forgetting: float = 0.9
     initial_variance: float = 100.0
@@ -59,14 +67,13 @@ class RecursiveLeastSquares:
     P: np.ndarray | None = None
 
     def update(self, J: np.ndarray, da: np.ndarray, dds: np.ndarray) -> np.ndarray:
-        if self.P is None or self.P.shape != (len(da), len(da)):
+        if self.P is None:
             self.P = np.eye(len(da)) * self.initial_variance
         if float(da @ da) < self.min_step**2:
             return J
-        Pda = self.P @ da
-        gain = Pda / (self.forgetting + float(da @ Pda))
-        self.P = (self.P - np.outer(gain, Pda)) / self.forgetting
-        return J + np.outer(dds - J @ da, gain)
+        J, P = _shared_row_correction(J, self.P, da, dds, self.forgetting)
+        self.P = P / self.forgetting
+        return J
 
 
 @dataclass
@@ -83,15 +90,13 @@ class KalmanJacobian:
     P: np.ndarray | None = None
 
     def update(self, J: np.ndarray, da: np.ndarray, dds: np.ndarray) -> np.ndarray:
-        if self.P is None or self.P.shape != (len(da), len(da)):
+        if self.P is None:
             self.P = np.eye(len(da)) * self.initial_variance
         self.P = self.P + np.eye(len(da)) * self.process_variance  # predict: the grasp may have changed
         if float(da @ da) < self.min_step**2:
             return J
-        Pda = self.P @ da
-        gain = Pda / (self.measurement_variance + float(da @ Pda))
-        self.P = self.P - np.outer(gain, Pda)
-        return J + np.outer(dds - J @ da, gain)
+        J, self.P = _shared_row_correction(J, self.P, da, dds, self.measurement_variance)
+        return J
 
 
 ESTIMATORS = ("probe", "broyden", "rls", "kalman")

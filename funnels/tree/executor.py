@@ -133,24 +133,24 @@ def prepare_memories(sequence: Sequence, rig: Rig, options: RunOptions, only: se
     """
     memories: dict[str, FunnelMemory] = {}
     by_path: dict[Path, FunnelMemory] = {}
+    provenance_by_path: dict[Path, dict[str, Any]] = {}
     recorded: list[str] = []
     plant = rig.plant
     for name, spec in sequence.skills.items():
         if not isinstance(spec, FunnelSpec) or spec.target_from is not None or (only is not None and name not in only):
             continue
         path = sequence.memory_path(name)
-        memory = by_path.get(path)  # skills that name one memory file share one funnel (a chain of waypoints)
         refuse_foreign_memory(sequence, name)
-        if memory is not None:
-            pass
-        elif path.exists() and not options.fresh:
+        shared = path in by_path  # skills that name one memory file share one funnel (a chain of waypoints)
+        memory = by_path.get(path)
+        if not shared and path.exists() and not options.fresh:
             memory = FunnelMemory.load(path, tuple(plant.sensors), tuple(plant.actuators), rig.fingerprint)
-        elif options.frozen and not options.fresh:  # asked to use a memory, and none is there: say so
+        elif not shared and options.frozen and not options.fresh:  # asked to use a memory, and none is there
             options.echo(f"no memory for {name} at {path} (a skill's memory is relative to the sequence file): "
                          "it learns from an empty memory, and --frozen keeps none of it")
-        if provenance is not None:  # a memory shared with an earlier skill has that skill's provenance
-            provenance[name] = dict(next((provenance[n] for n, m in memories.items() if m is memory), None)
-                                    or memory_provenance(path, memory))
+        if provenance is not None:  # a shared memory has the provenance of the skill that loaded it
+            provenance[name] = dict(provenance_by_path[path]) if shared else memory_provenance(path, memory)
+            provenance_by_path.setdefault(path, provenance[name])
         wants_change = any(isinstance(s, FunnelSpec) and s.target_mode == "change" and (s.target_from or n) == name
                            for n, s in sequence.skills.items())  # itself, or a funnel sharing its target
         held = plant.actuation()  # the grasp the scene formed, held through a demonstration
@@ -483,14 +483,12 @@ class _TickRecorder:
         self.names_by_id = {info.id: info.name for info, _ in ordered}
         self.seen_events: dict[int, int] = {}
         self.frames: list[np.ndarray] = []
-        self.tick = 0
 
     def before(self, tree: py_trees.trees.BehaviourTree) -> None:
-        self.tick += 1
-        self.rig.clock = self.tick
+        self.rig.clock = tree.count + 1  # the tree counts the ticks it has finished
 
     def after(self, tree: py_trees.trees.BehaviourTree) -> None:
-        builder, rig, tick = self.builder, self.rig, self.tick
+        builder, rig, tick = self.builder, self.rig, tree.count + 1
         states = {info.id: NodeState(b.status.value, b.feedback_message) for info, b in self.ordered}
         record = _tick_record(tick, tick * self.period, states, builder, rig, self.seen_events)
         self.log.write(record)
