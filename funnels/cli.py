@@ -1,4 +1,4 @@
-"""The `funnels` command (DESIGN.md): validate, show, schema, demo, run, scene, experiment, inspect, plot.
+"""The `funnels` command (DESIGN.md): validate, show, schema, demo, run, scene, experiment, inspect, plot, view.
 
 Exit status: 0 success, 1 a run that failed, 2 bad input (every error listed, nothing run),
 130 interrupted. Only this module prints for the user; the library returns values or raises.
@@ -358,6 +358,24 @@ def cmd_plot(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_view(args: argparse.Namespace) -> int:
+    from funnels.replay import ReplayError, frames_path, load_frames, write_replay
+
+    log = _read_log(args)
+    if log is None:
+        return EXIT_BAD_INPUT
+    out = args.out or args.log.with_suffix(".html")
+    try:
+        gif = None if args.no_frames else frames_path(log, args.log, args.frames)
+        frames = load_frames(gif, log) if gif is not None else []
+        size = write_replay(log, out, frames, named=args.out is not None, log_name=str(args.log))
+    except ReplayError as error:
+        print(f"funnels view: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    print(json.dumps({"html": str(out), "bytes": size, "ticks": len(log.ticks), "frames": len(frames)}))
+    return EXIT_OK
+
+
 def summarise(log: RunLog) -> str:
     lines = [f"ticks: {len(log.ticks)}"]
     if log.end:
@@ -381,9 +399,9 @@ def summarise(log: RunLog) -> str:
         if history[-1]["status"] == "RUNNING" and log.end:  # it was running when the run stopped: say why
             last = f"stopped while RUNNING ({seen[-1]['message']}): {log.end['status']}, {log.end['reason']}"
         lines.append(f"  {node['name']:<16} [{node['kind']}] ran {ran} ticks; {last}")
-    jacobians = [e for t in log.ticks for e in t["events"] if e["kind"] in ("probed", "reused")]
-    lines.append(f"jacobian events: {sum(e['kind'] == 'probed' for e in jacobians)} probed, "
-                 f"{sum(e['kind'] == 'reused' for e in jacobians)} reused")
+    kinds = [e["kind"] for t in log.ticks for e in t["events"]]
+    lines.append(f"jacobian events: {kinds.count('probed')} probed, {kinds.count('reused')} reused, "
+                 f"{kinds.count('updated')} updated")
     return "\n".join(lines)
 
 
@@ -514,6 +532,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=_file_to_write, help="the PNG (default: the log's name with .png)")
     p.add_argument("--width", type=_counting(200), default=1400, help="pixels")
     p.set_defaults(run=cmd_plot)
+    p = sub.add_parser("view", help="replay a run log in a browser: one self-contained HTML page")
+    p.add_argument("log", type=Path, help="a log written by `funnels run --log`")
+    p.add_argument("--out", type=_file_to_write, help="the page (default: the log's name with .html)")
+    frames = p.add_mutually_exclusive_group()
+    frames.add_argument("--frames", type=Path, metavar="GIF", help="the run's frames (default: the GIF the log "
+                                                                    "names, when the run was recorded)")
+    frames.add_argument("--no-frames", action="store_true", help="leave the frames out")
+    p.set_defaults(run=cmd_view)
     return parser
 
 
@@ -521,8 +547,8 @@ def _overwritten_input(args: argparse.Namespace) -> str | None:
     """An output argument that names the command's own input file (`--report shift.yaml`), or None."""
     inputs = [getattr(args, "file", None), *(getattr(args, "files", None) or [])]
     outputs = ["--report", "--record", "--png", "--out"] + (["--log"] if args.command == "run" else [])
-    if args.command in ("inspect", "plot"):
-        inputs.append(args.log)
+    if args.command in ("inspect", "plot", "view"):
+        inputs += [args.log, getattr(args, "frames", None)]
     given = {Path(p).resolve() for p in inputs if p is not None}
     for option in outputs:
         path = getattr(args, option.removeprefix("--"), None)

@@ -142,7 +142,7 @@ class Event:
     """Something a log should show: a probe started or ended, a Jacobian was reused, a step."""
 
     tick: int
-    kind: str  # "probe", "probed", "reused", "switch", "step"
+    kind: str  # "probe", "probed", "reused", "updated" (an online estimator refined J), "switch", "step"
     jacobian: int | None = None
     detail: str = ""
 
@@ -372,6 +372,7 @@ class FunnelController:
         self._jacobian_id = self.memory.add(s, ds, updated, self.skill.name)
         self._tried.add(self._jacobian_id)
         self.jacobians_updated += 1
+        self.events.append(Event(self.ticks, "updated", self._jacobian_id, self._estimator_name))
 
     def _step(self, a: np.ndarray, ds: np.ndarray, e: np.ndarray) -> None:
         """a ← a − α·Jᵀe on the skill's actuators; (a, Δs) are this tick's, already read."""

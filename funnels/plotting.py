@@ -55,7 +55,7 @@ def plot_run(log: RunLog, path: str | Path, width_px: int = 1400, named: bool = 
             deform.plot(t, [r["target"][dim] for r in ticks], color=line.get_color(), ls="--", lw=1.0)
         deform.set_ylabel("Δs (normalised)\n— reading, -- target")
         own = log.tree.get("funnels", {}).get(name, {}).get("actuators")
-        channels = _actuation_channels(ticks, names, own)
+        channels = actuation_channels(ticks, names, own)
         for label, index in channels:
             actuation.plot(t, [r["actuation"][index] for r in ticks], lw=1.2, label=label)
         actuation.set_ylabel("actuation (air mass, 0..1)")
@@ -76,7 +76,7 @@ def plot_run(log: RunLog, path: str | Path, width_px: int = 1400, named: bool = 
     return list(by_funnel)
 
 
-def _actuation_channels(ticks: list[dict[str, Any]], names: list[str] | None,
+def actuation_channels(ticks: list[dict[str, Any]], names: list[str] | None,
                         own: list[str] | None) -> list[tuple[str, int]]:
     """(label, index) of the actuators to draw: the funnel's own when the log names them, else every
     channel that moved while it ran."""

@@ -1,8 +1,10 @@
 """A run's log and report for a fixed seed, byte for byte as the executor wrote them before it became a py_trees
 `BehaviourTree` with tick handlers: the loop may change shape, what it records may not.
 
-The reference files were written by the executor of commit 0b431cb (`FUNNELS_WRITE_GOLDEN=1 pytest
-tests/test_golden.py` writes them again; only do that for a change of the log's content that is meant).
+The reference files were written by the executor of commit 0b431cb, and written again for the log's format 2
+(the tree record's `format`, the ticks' `updated` events and the cube's `measure`, the end record's `summary`),
+with every other field of every record unchanged. `FUNNELS_WRITE_GOLDEN=1 pytest tests/test_golden.py` writes
+them again; only do that for a change of the log's content that is meant.
 """
 
 from __future__ import annotations

@@ -285,7 +285,8 @@ def test_sigint_during_run_leaves_a_complete_log_and_an_interrupted_report(tmp_p
     assert result["status"] == "INTERRUPTED" and result["skills"][0]["status"] == "INTERRUPTED"
     records = [json.loads(line) for line in log.read_text().splitlines()]
     end = {"record": "end", "status": "INTERRUPTED", "reason": "interrupted (SIGINT)", "ticks": result["ticks"]}
-    assert records[0]["record"] == "tree" and records[-1] == end
+    assert records[0]["record"] == "tree" and {k: records[-1][k] for k in end} == end
+    assert records[-1]["summary"]["skills"][0]["status"] == "INTERRUPTED"  # what the report says
     assert [r["tick"] for r in records[1:-1]] == list(range(1, result["ticks"] + 1))
 
 

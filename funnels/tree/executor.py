@@ -39,7 +39,7 @@ from funnels.tree.leaves import Execution, FunnelLeaf
 from funnels.tree.loader import Sequence
 from funnels.tree.rig import build_rig, select_dims
 from funnels.tree.schema import ActuationDemo, FunnelSpec
-from funnels.tree.status import NodeState, coloured, tick_view
+from funnels.tree.status import LOG_FORMAT, NodeState, coloured, tick_view
 from funnels.verdict import judge
 
 RECORD_SIZE = (480, 360)  # `--record` frames, pixels
@@ -269,8 +269,8 @@ def _failed_before_the_tree(sequence: Sequence, options: RunOptions, wall_start:
     if sequence.head.expect is not None:
         report["verdict"] = judge(report, sequence.head.expect)
     log = _LogWriter(options.log)
-    log.write({"record": "tree", "sequence": sequence.name, "seed": options.seed, "nodes": []})
-    log.write({"record": "end", "status": status, "reason": reason, "ticks": 0})
+    log.write({"record": "tree", "format": LOG_FORMAT, "sequence": sequence.name, "seed": options.seed, "nodes": []})
+    log.write({"record": "end", "status": status, "reason": reason, "ticks": 0, "summary": log_summary(report)})
     log.close()
     if options.report is not None:
         atomic_write_text(options.report, json.dumps(report, indent=2) + "\n")
@@ -299,7 +299,8 @@ def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -
     log = _LogWriter(options.log)
     funnels = {name: {"actuators": list(spec.actuators), "threshold": spec.threshold}
                for name, spec in sequence.skills.items() if isinstance(spec, FunnelSpec)}
-    log.write({"record": "tree", "sequence": sequence.name, "seed": options.seed, "nodes": tree_record,
+    log.write({"record": "tree", "format": LOG_FORMAT, "sequence": sequence.name, "seed": options.seed,
+               "nodes": tree_record,
                "actuators": list(rig.plant.actuators), "funnels": funnels})  # what `funnels plot` labels
     period = 1.0 / control.rate_hz
     view = _View(options, tree_record)
@@ -358,13 +359,30 @@ def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -
         report.update(rig.summary())
     if sequence.head.expect is not None:  # judged by the object, as the file asks
         report["verdict"] = judge(report, sequence.head.expect)
-    log.write({"record": "end", "status": status, "reason": reason, "ticks": tick})
+    end: dict[str, Any] = {"record": "end", "status": status, "reason": reason, "ticks": tick,
+                           "summary": log_summary(report)}
+    if options.record is not None and recorder.frames:  # at most 150 frames, every k-th tick's from the first
+        every = max(1, len(recorder.frames) // 150)
+        save_gif(recorder.frames[::every], options.record, fps=10)
+        end["frames"] = {"gif": str(options.record), "ticks": recorder.frame_ticks[::every]}
+    log.write(end)
     log.close()
     if options.report is not None:
         atomic_write_text(options.report, json.dumps(report, indent=2) + "\n")
-    if options.record is not None and recorder.frames:
-        save_gif(recorder.frames[:: max(1, len(recorder.frames) // 150)], options.record, fps=10)
     return report
+
+
+def log_summary(report: dict[str, Any]) -> dict[str, Any]:
+    """What the log's end record keeps of the report, so that a log replays alone (`funnels view`): the
+    object's motion, each skill's outcome and Jacobians, and the verdict by the object."""
+    keep = ("name", "kind", "status", "reason", "ticks", "jacobians_probed", "jacobians_reused",
+            "jacobians_updated", "final_error", "threshold", "object_delta", "contacts_after_n")
+    summary: dict[str, Any] = {"sim_time_s": report["sim_time_s"],
+                               "skills": [{k: s[k] for k in keep if k in s} for s in report["skills"]]}
+    for key in ("verdict", "object_max_drop_m"):
+        if key in report:
+            summary[key] = report[key]
+    return summary
 
 
 def _caption(record: dict[str, Any], running: list[str]) -> str:
@@ -483,6 +501,7 @@ class _TickRecorder:
         self.names_by_id = {info.id: info.name for info, _ in ordered}
         self.seen_events: dict[int, int] = {}
         self.frames: list[np.ndarray] = []
+        self.frame_ticks: list[int] = []
 
     def before(self, tree: py_trees.trees.BehaviourTree) -> None:
         self.rig.clock = tree.count + 1  # the tree counts the ticks it has finished
@@ -498,6 +517,7 @@ class _TickRecorder:
         if self.recording and rig.frame is not None:
             running = [leaf.name for leaf in builder.leaves if leaf.status == Status.RUNNING]
             self.frames.append(annotate(rig.frame(*RECORD_SIZE), _caption(record, running)))
+            self.frame_ticks.append(tick)
 
 
 class _View:
