@@ -164,7 +164,7 @@ def replay_page(log: RunLog, frames: list[dict[str, Any]] | None = None, log_nam
     title = f"{data['sequence']} — funnels view"
     fill = {
         "head": HEAD, "title": html.escape(title), "heading": html.escape(str(data["sequence"])),
-        "tree": _tree_html(log.nodes, first), "summary": _summary_html(log),
+        "tree": _tree_html(log.nodes, first), "summary": _checked_summary(log, log_name),
         "colours": "\n".join(f"[data-status={s}] {{ --status: {SHADES[STATUS_COLOURS[s]]}; }}" for s in STATUSES),
         "last": str(data["ticks"][-1]["tick"]), "first": str(first["tick"]),
         "data": json.dumps(data, separators=(",", ":"), ensure_ascii=False).replace("</", "<\\/"),
@@ -197,6 +197,16 @@ def _tree_html(nodes: list[dict[str, Any]], tick: dict[str, Any]) -> str:
             f'</span><span class="message">{" — " + html.escape(message) if message and status != "INVALID" else ""}'
             '</span></div>')
     return "\n".join(rows)
+
+
+def _checked_summary(log: RunLog, log_name: str) -> str:
+    """The summary's HTML, or ReplayError naming the end record's line when its summary is not as funnels
+    writes it (the reader checks the records' fields the tree and the ticks need; the summary's are many)."""
+    try:
+        return _summary_html(log)
+    except (KeyError, TypeError, ValueError, IndexError, AttributeError) as error:
+        raise ReplayError(f"{log_name}:{log.end_line}: the end record's summary is not as funnels writes it "
+                          f"({type(error).__name__}: {error})") from None
 
 
 def _summary_html(log: RunLog) -> str:

@@ -272,3 +272,73 @@ def test_the_table_and_cube_runs_replay_in_chromium_within_their_size(tmp_path, 
     assert main(["view", str(log), "--no-frames", "--out", str(tmp_path / "bare.html")]) == 0
     bare = (tmp_path / "bare.html").stat().st_size
     assert bare < 5_000_000 and bare < with_frames < 20_000_000
+
+
+def test_the_readers_statuses_are_the_views():
+    from funnels.tree.log_records import STATUSES
+
+    assert set(STATUSES) == set(SYMBOLS["unicode"]) == set(SYMBOLS["ascii"])
+
+
+def _has(container: object, key: object) -> bool:
+    if isinstance(container, dict):
+        return key in container
+    return isinstance(container, list) and isinstance(key, int) and key < len(container)
+
+
+def _drop_or_spoil(record: dict, path: list, spoil: bool) -> bool:
+    """Removes the field at `path` (a list's item, or with `spoil` any field, is replaced by text instead);
+    False if the record has no such field."""
+    for key in path[:-1]:
+        if not _has(record, key):
+            return False
+        record = record[key]
+    last = path[-1]
+    if not _has(record, last):
+        return False
+    if spoil or isinstance(record, list):
+        record[last] = "spoilt"
+    else:
+        del record[last]
+    return True
+
+
+FIELDS = [["tick"], ["time_s"], ["nodes"], ["nodes", 0], ["nodes", 0, "status"], ["nodes", 0, "message"],
+          ["actuation"], ["actuation", 0], ["events"], ["events", 0, "kind"], ["error"], ["deformation"],
+          ["target"], ["threshold"], ["jacobians"], ["exits", 0, "error"], ["exits", 0, "deformation"],
+          ["summary", "skills", 0, "name"], ["summary", "skills", 0, "jacobians_probed"],
+          ["summary", "skills", 0, "object_delta"], ["summary", "sim_time_s"], ["summary", "skills"],
+          ["frames", "ticks"], ["status"], ["reason"], ["nodes", 0, "depth"], ["nodes", 0, "name"], ["funnels"],
+          ["actuators"], ["format"]]
+
+
+@pytest.mark.parametrize("command", ["view", "plot", "inspect"])
+def test_any_field_removed_or_spoilt_is_refused_by_line_or_still_replays(linear_log, capsys, command):
+    """Held-out damage: every field of the tree, a tick with a funnel, a tick with an exit and the end, removed
+    or replaced by text. Each log either still replays (exit 0, a page or a plot) or exits 2 naming the file,
+    and never raises; `inspect` reads what `view` and `plot` read."""
+    lines = linear_log.read_text().splitlines()
+    records = [json.loads(line) for line in lines]
+    chosen = [0, next(i for i, r in enumerate(records) if "exits" in r),
+              next(i for i, r in enumerate(records) if r.get("events")), len(records) - 1]
+    tried = 0
+    for index in chosen:
+        for path in FIELDS:
+            for spoil in (False, True):
+                damaged = [json.loads(line) for line in lines]
+                if not _drop_or_spoil(damaged[index], path, spoil):
+                    continue
+                tried += 1
+                log = linear_log.with_name("damaged.jsonl")
+                log.write_text("".join(json.dumps(r) + "\n" for r in damaged))
+                page = log.with_suffix(".html" if command == "view" else ".png")
+                page.unlink(missing_ok=True)
+                capsys.readouterr()
+                out = [] if command == "inspect" else ["--out", str(page)]
+                code = main([command, str(log), *out])
+                err = capsys.readouterr().err
+                assert code in (0, 2), (index, path, spoil)
+                assert code == 0 or str(log) in err, (index, path, spoil, err)
+                if command != "inspect":
+                    assert page.exists() == (code == 0), (index, path, spoil)
+    assert tried > 60

@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from funnels.tree.log_records import malformed
+
 SYMBOLS = {
     "unicode": {"SUCCESS": "✔", "FAILURE": "✘", "RUNNING": "●", "INVALID": "·", "INTERRUPTED": "■"},
     "ascii": {"SUCCESS": "+", "FAILURE": "x", "RUNNING": "*", "INVALID": "-", "INTERRUPTED": "#"},
@@ -74,13 +76,14 @@ class RunLog:
     tree: dict[str, Any] = field(default_factory=dict)  # the whole tree record (actuator names, funnels)
     format: int = 1
     tree_line: int = 1  # the tree record's line, which an error about the log's format names
+    end_line: int = 0  # the end record's, which an error about the run's summary names
 
     @classmethod
     def read(cls, path: str | Path) -> RunLog:
         """The log at `path`; ValueError naming the file and line where it cannot be read (not JSON, not a
         record, a tick before the tree or out of order, a node the tree does not have, a newer format)."""
         nodes: list[dict[str, Any]] | None = None
-        ticks, end, tree, ids, tree_line = [], None, {}, set(), 1
+        ticks, end, tree, ids, tree_line, end_line = [], None, {}, set(), 1, 0
         if Path(path).exists() and not Path(path).is_file():  # a device or a pipe may never end a line
             raise ValueError(f"{path}: not a regular file (a run log is JSON lines written by `funnels run --log`)")
         with open(path, "rb") as f:
@@ -92,7 +95,7 @@ class RunLog:
                 except json.JSONDecodeError:
                     raise ValueError(f"{path}:{number}: not a JSON record") from None
                 kind = record.get("record") if isinstance(record, dict) else None
-                problem = _malformed(record, kind)
+                problem = malformed(record)
                 if problem:
                     raise ValueError(f"{path}:{number}: {problem}")
                 problem = _out_of_place(record, kind, nodes, ids, ticks, end)
@@ -104,10 +107,10 @@ class RunLog:
                 elif kind == "tick":
                     ticks.append(record)
                 elif kind == "end":
-                    end = record
+                    end, end_line = record, number
         if nodes is None:
             raise ValueError(f"{path}:1: not a funnels run log (no tree record)")
-        return cls(nodes, ticks, end, tree, tree.get("format", 1), tree_line)
+        return cls(nodes, ticks, end, tree, tree.get("format", 1), tree_line, end_line)
 
     def states_at(self, tick: int) -> dict[str, NodeState]:
         for record in self.ticks:
@@ -138,23 +141,6 @@ def _out_of_place(record: dict[str, Any], kind: str, nodes: list[dict[str, Any]]
         unknown = sorted({n["id"] for n in record["nodes"]} - ids)
         if unknown:
             return f"node {unknown[0]!r} is not in the tree record"
-    return ""
-
-
-def _malformed(record: Any, kind: str | None) -> str:
-    """What a log line lacks to be read back, or nothing (so `inspect` names the line, never crashes)."""
-    if kind not in ("tree", "tick", "end"):
-        return "not a run-log record (a JSON object with record: tree, tick or end)"
-    needs = {"tree": {"nodes": list}, "tick": {"tick": int, "nodes": list}, "end": {"status": str, "reason": str}}
-    for key, kind_of in needs[kind].items():
-        if not isinstance(record.get(key), kind_of):
-            return f"a {kind} record needs {key} ({kind_of.__name__})"
-    node_keys = ("id", "name", "kind", "depth") if kind == "tree" else ("id", "status", "message")
-    if kind in ("tree", "tick") and not all(isinstance(n, dict) and all(k in n for k in node_keys)
-                                            for n in record["nodes"]):
-        return f"every node of a {kind} record needs {', '.join(node_keys)}"
-    if kind == "tick" and not all(n["status"] in SYMBOLS["unicode"] for n in record["nodes"]):
-        return "a node's status is not one of " + ", ".join(SYMBOLS["unicode"])
     return ""
 
 
