@@ -1,4 +1,4 @@
-"""Wall time of a robustness sweep (issue 18): on 1 worker, on 2 local workers, on Ray with 2 CPUs.
+"""Wall time of a robustness sweep: on 1 worker, on 2 local workers, on Ray with 2 CPUs.
 
 The sweep is `funnels experiment robustness FILE --seeds N`: the sequence from N perturbed starts,
 each with fresh memories. The calibration is made first and is not timed. Prints a table, then as

@@ -168,6 +168,7 @@ class FunnelController:
     probe_ticks: int = field(default=0, init=False)
     events: list[Event] = field(default_factory=list, init=False)
     errors: list[float] = field(default_factory=list, init=False)
+    last_actuation: np.ndarray | None = field(default=None, init=False)  # as its last tick read it
 
     def __post_init__(self) -> None:
         sensors, actuators = tuple(self.plant.sensors), tuple(self.plant.actuators)
@@ -196,6 +197,12 @@ class FunnelController:
         self._estimator: JacobianEstimator | None = None  # refines the present J after each step, if the skill asks
 
     # ------------------------------------------------------------------ public
+    @property
+    def jacobian(self) -> np.ndarray | None:
+        """The Jacobian the funnel steps on now (raw units, sensors × all actuators), refined or not; None
+        before its first."""
+        return None if self._J is None else self._J.copy()
+
     @property
     def jacobians_used(self) -> int:
         return self._used
@@ -227,6 +234,7 @@ class FunnelController:
     def _tick(self) -> None:
         self.ticks += 1
         s, a = self.plant.read(), self.plant.actuation()
+        self.last_actuation = a
         if not (np.all(np.isfinite(s)) and np.all(np.isfinite(a))):
             self.fail(f"non-finite {'readings' if not np.all(np.isfinite(s)) else 'actuation'} from the plant")
             return
@@ -390,3 +398,20 @@ class FunnelController:
         if self._progress_mark is None or self.skill.track:
             self._progress_mark = self.error
         self.events.append(Event(self.ticks, "step", self._jacobian_id, f"|da|={np.abs(da).max():.4f}"))
+
+
+def probe_jacobian(plant: Plant, deformation: Deformation, columns: list[int], amplitude: float,
+                   settling: Settling, period_s: float, base: np.ndarray | None = None) -> np.ndarray:
+    """A Deformation Jacobian probed from the plant's present state exactly as a funnel probes one: explore and
+    return on `columns` from `base` (default: the present actuation), each reading taken once settled, the free
+    model's ∂f/∂a taken off. It advances the plant: a caller that wants the state back snapshots it first (the
+    estimators experiment's reference J, at a funnel's exit)."""
+    base = plant.actuation() if base is None else np.asarray(base, float)
+    probe = ProbeRun(base, list(columns), amplitude, deformation.normaliser.span, settling)
+    command = probe.tick(plant.read(), plant.actuation())
+    while not probe.done:
+        plant.command(command)
+        plant.advance(period_s)
+        command = probe.tick(plant.read(), plant.actuation())
+    return deformation_jacobian(probe.ds_da, deformation.free.jacobian(probe.base), probe.columns, probe.moved,
+                                len(plant.actuators))

@@ -4,8 +4,9 @@ Every funnel of the file is run with each estimator of `funnels.jacobian.ESTIMAT
 probes refined online by Broyden, recursive least squares or a Kalman filter), from `seeds` starts (perturbed
 as the robustness sweep perturbs them, where the task says how), each from an empty memory. Per run and funnel
 it records what the object did, the plant interactions (control periods, and of them those spent probing), the
-Jacobians probed and refined, and, where the task knows the plant's Jacobian exactly (an analytic plant's), the
-angle between the last Jacobian the funnel measured and the true one at the run's end.
+Jacobians probed and refined, and the angle between the Jacobian the funnel ended on and two references at its
+exit: the true one where the task knows it (an analytic plant's), and one probed there with the paper's method
+where the plant can be snapshot and rewound (a simulator's: the run then goes on unchanged).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from funnels.controller import FunnelController, probe_jacobian
 from funnels.experiments import (
     ESTIMATOR_FIELDS,
     START_OFFSET_M,
@@ -30,31 +32,32 @@ from funnels.experiments import (
 )
 from funnels.files import SOFTWARE, atomic_write, picture_of_ours
 from funnels.jacobian import ESTIMATORS, angle_deg
-from funnels.memory import FunnelMemory
+from funnels.task import Rig
 from funnels.tree.executor import RunOptions
 from funnels.tree.loader import load_sequence
-from funnels.tree.rig import select_dims
 from funnels.tree.schema import FunnelSpec
 
 
 def _job(job: tuple[str, str, int, str | None, str, tuple[str, ...]]) -> list[dict[str, Any]]:
     file, estimator, seed, cache, folder, overrides = job
     base = load_sequence(Path(file), overrides)
-    funnels = [n for n, s in base.skills.items() if isinstance(s, FunnelSpec) and s.target_from is None]
-    memory = {n: Path(folder) / f"{estimator}-{seed}-{n}.npz" for n in funnels}
+    funnels = [n for n, s in base.skills.items() if isinstance(s, FunnelSpec)]
+    own = [n for n in funnels if base.skills[n].target_from is None]  # the others share their source's memory
+    memory = {n: Path(folder) / f"{estimator}-{seed}-{n}.npz" for n in own}
     settings = [f"skills.{n}.{key}" for n in funnels for key in (f"jacobian={estimator}", "broyden=false")]
     moved = start_overrides(base, seed) if seed and base.task.start_fields else []  # seed 0: the file's own start
     sequence = load_sequence(Path(file), [*overrides, *moved, *settings,
-                                          *(f"skills.{n}.memory={memory[n]}" for n in funnels)])
-    report = _run_sequence(sequence, RunOptions(seed=seed, cache_dir=Path(cache) if cache else None, fresh=True,
-                                               echo=lambda line: None))
+                                          *(f"skills.{n}.memory={memory[n]}" for n in own)])
     period = 1.0 / sequence.head.control.rate_hz
-    truth = sequence.task.true_jacobian(sequence.head.scene, report["sim_time_s"])
+    exits = ExitJacobians(sequence, period)
+    report = _run_sequence(sequence, RunOptions(seed=seed, cache_dir=Path(cache) if cache else None, fresh=True,
+                                               echo=lambda line: None, on_funnel_exit=exits))
     rows = []
     for skill in (s for s in report["skills"] if s["name"] in funnels):
-        status, reason = _judged_skill(sequence, skill)
+        status, reason = _judged_skill(sequence, skill, report)
         delta = skill.get("object_delta") or {}
         t = delta.get("translation_m", [float("nan")] * 3)
+        angles = exits.angles.get(skill["name"], {})
         rows.append({"estimator": estimator, "seed": seed, "skill": skill["name"], "status": status,
                      "controller_status": skill["status"], "ticks": skill["ticks"],
                      "probe_ticks": round(skill.get("probe_time_s", 0.0) / period),
@@ -63,23 +66,44 @@ def _job(job: tuple[str, str, int, str | None, str, tuple[str, ...]]) -> list[di
                      "jacobians_updated": skill.get("jacobians_updated", 0),
                      "dx_mm": t[0] * 1000, "dy_mm": t[1] * 1000, "dz_mm": t[2] * 1000,
                      "tilt_deg": delta.get("tilt_deg", float("nan")),
-                     "jacobian_angle_deg": _angle(sequence, skill["name"], memory[skill["name"]], truth),
+                     "jacobian_angle_deg": angles.get("true", float("nan")),
+                     "reference_angle_deg": angles.get("reference", float("nan")),
                      "reason": reason})
     return rows
 
 
-def _angle(sequence: Any, name: str, path: Path, truth: np.ndarray | None) -> float:
-    """The last Jacobian the funnel stored against the true one, on its target dimensions and actuators."""
-    if truth is None or not path.exists():
-        return float("nan")
-    memory = FunnelMemory.load(path)
-    if not len(memory):
-        return float("nan")
-    spec = sequence.skills[name]
-    sensors = tuple(sequence.names.sensors)
-    rows = [sensors.index(d) for d in select_dims(sensors, spec.target_dims)]
-    cols = [list(sequence.names.actuators).index(a) for a in spec.actuators]
-    return angle_deg(memory.J[-1][np.ix_(rows, cols)], truth[np.ix_(rows, cols)])
+class ExitJacobians:
+    """At each funnel's exit, the Jacobian it was stepping on against two references, on its target dimensions
+    and actuators: the plant's true J where the task knows it (an analytic plant's), and a J probed there and
+    then with the paper's explore-and-return, the funnel's own amplitude and settling, where the rig can
+    snapshot its plant and rewind it (a simulator), so the run goes on as it would have without the probe."""
+
+    def __init__(self, sequence: Any, period_s: float):
+        self.sequence, self.period_s = sequence, period_s
+        self.angles: dict[str, dict[str, float]] = {}
+
+    def __call__(self, name: str, controller: FunnelController, rig: Rig) -> None:
+        J = controller.jacobian
+        if J is None:
+            return
+        sensors, actuators = tuple(rig.plant.sensors), tuple(rig.plant.actuators)
+        skill = controller.skill
+        rows = [sensors.index(d) for d in skill.target_dims]
+        cols = [actuators.index(a) for a in skill.actuators]
+        block = np.ix_(rows, cols)
+        angles: dict[str, float] = {}
+        truth = self.sequence.task.true_jacobian(self.sequence.head.scene, rig.clock * self.period_s)
+        if truth is not None:
+            angles["true"] = angle_deg(J[block], truth[block])
+        if rig.snapshot is not None and rig.rewind is not None:
+            snapshot = rig.snapshot()
+            try:
+                reference = probe_jacobian(rig.plant, rig.deformation, cols, skill.probe_amplitude, skill.settling,
+                                           self.period_s, base=controller.last_actuation)
+            finally:
+                rig.rewind(snapshot)
+            angles["reference"] = angle_deg(J[block], reference[block])
+        self.angles[name] = angles
 
 
 def run_estimators(file: Path, out: Path, workers: int, seeds: int, cache_dir: Path | None = None,
@@ -92,8 +116,8 @@ def run_estimators(file: Path, out: Path, workers: int, seeds: int, cache_dir: P
                 for e in ESTIMATORS for k in range(seeds)]
         rows = [row for result in map_jobs(_job, jobs, workers) for row in result]
     _write("estimators", out, "estimators.csv", csv_text(ESTIMATOR_FIELDS, rows))
-    _write("estimators", out, "estimators.md", table(rows, seeds, load_sequence(file, overrides).task.start_fields
-                                                     is not None))
+    task = load_sequence(file, overrides).task
+    _write("estimators", out, "estimators.md", table(rows, seeds, task.start_fields is not None, task.seed_effect))
     plot(rows, out / "estimators.png", file.name)
     return rows
 
@@ -103,12 +127,14 @@ def _mean(values: list[float]) -> str:
     return f"{np.mean(finite):.1f}" if finite else "n/a"
 
 
-def table(rows: list[dict[str, Any]], seeds: int, perturbed: bool) -> str:
+def table(rows: list[dict[str, Any]], seeds: int, perturbed: bool, seed_effect: str = "") -> str:
     start = (f"seed 0 the file's own, the others perturbed ±{START_OFFSET_M * 1000:g} mm and ±5°" if perturbed
-             else "the file's own: the task has none to perturb")
+             else f"seeds 0 to {seeds - 1}: {seed_effect}" if seeds > 1 and seed_effect
+             else "the file's own")
     lines = [f"**estimators**: each from {seeds} start(s) ({start}), judged by the object.",
              "", "| estimator | skill | succeeded | control periods (mean) | of them probing (mean) | Jacobians probed "
-             "(mean) | refined (mean) | angle to the true J, ° (mean) |", "|---|---|---|---|---|---|---|---|"]
+             "(mean) | refined (mean) | at its exit: angle to the true J, ° (mean) | to a J probed there, ° (mean) |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for estimator in ESTIMATORS:
         for skill in dict.fromkeys(r["skill"] for r in rows):
             mine = [r for r in rows if r["estimator"] == estimator and r["skill"] == skill]
@@ -118,7 +144,8 @@ def table(rows: list[dict[str, Any]], seeds: int, perturbed: bool) -> str:
             lines.append(f"| {estimator} | {skill} | {ok}/{len(mine)} | {_mean([r['ticks'] for r in mine])} | "
                          f"{_mean([r['probe_ticks'] for r in mine])} | {_mean([r['jacobians_probed'] for r in mine])} "
                          f"| {_mean([r['jacobians_updated'] for r in mine])} | "
-                         f"{_mean([r['jacobian_angle_deg'] for r in mine])} |")
+                         f"{_mean([r['jacobian_angle_deg'] for r in mine])} | "
+                         f"{_mean([r['reference_angle_deg'] for r in mine])} |")
     return "\n".join(lines) + "\n"
 
 
@@ -129,8 +156,11 @@ def plot(rows: list[dict[str, Any]], path: Path, title: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (success, periods) = plt.subplots(1, 2, figsize=(9, 3.4), dpi=120)
     names = list(ESTIMATORS)
+    angles = [[r["reference_angle_deg"] for r in rows if r["estimator"] == e and r["reference_angle_deg"] == r[
+        "reference_angle_deg"]] for e in names]  # NaN (no snapshot to probe from) left out
+    fig, panels = plt.subplots(1, 3 if any(angles) else 2, figsize=(13 if any(angles) else 9, 3.4), dpi=120)
+    success, periods = panels[0], panels[1]
     share = [np.mean([r["status"] == "SUCCESS" for r in rows if r["estimator"] == e] or [0.0]) for e in names]
     probing = [np.mean([r["probe_ticks"] for r in rows if r["estimator"] == e] or [0.0]) for e in names]
     total = [np.mean([r["ticks"] for r in rows if r["estimator"] == e] or [0.0]) for e in names]
@@ -142,6 +172,10 @@ def plot(rows: list[dict[str, Any]], path: Path, title: str) -> None:
                 label="stepping")
     periods.set_ylabel("control periods (mean)")
     periods.legend(fontsize=7)
+    if any(angles):
+        panels[2].boxplot([a or [float("nan")] for a in angles])
+        panels[2].set_xticks(range(1, len(names) + 1), names)
+        panels[2].set_ylabel("at the exit: angle to a J probed there (°)")
     fig.suptitle(f"Jacobian estimators: {title}", fontsize=10)
     fig.tight_layout()
     buffer = io.BytesIO()

@@ -41,6 +41,7 @@ from funnels.tree.executor import RunOptions, run_sequence
 from funnels.tree.loader import load_sequence
 from funnels.tree.rig import select_dims
 from funnels.tree.schema import FunnelSpec
+from funnels.verdict import judged_by_the_object
 
 EXPERIMENTS = ("object-size", "inclination", "disabled")  # a task's sweeps, by name, and disabled actuators
 T = TypeVar("T")
@@ -145,34 +146,6 @@ def _run(file: Path, overrides: tuple[str, ...], seed: int, cache_dir: Path | No
         "final_error": skill.get("final_error"), "threshold": skill.get("threshold"),
         "trace": trace, "target": target, "plotted_dim": dim,
     }
-
-
-MIN_MOVE_M = 0.005  # a variation succeeds only when the object moved as demonstrated, at least this far,
-MAX_TILT_DEG = 15.0  # not tilted past this,
-MAX_OFF_AXIS_M = 0.010  # and not dropped: it left the grasp if it went this far across the demonstrated axis
-
-
-def judged_by_the_object(controller_status: str, reason: str, delta: dict[str, Any] | None,
-                         demo: Any) -> tuple[str, str]:
-    """A variation's verdict: the controller's SUCCESS counts only if the object moved as demonstrated.
-
-    In simulation the truth is the object, not the controller's own error. Without an object pose
-    (an analytic plant) or a demonstrated translation there is nothing to judge by, and the
-    controller's status stands.
-    """
-    if controller_status != "SUCCESS" or delta is None or demo is None or not getattr(demo, "translate_m", 0.0):
-        return controller_status, reason
-    axis = "xyz".index(demo.axis)
-    moved = delta["translation_m"][axis] * (1.0 if demo.translate_m > 0 else -1.0)
-    across = max(abs(v) for k, v in enumerate(delta["translation_m"]) if k != axis)
-    if moved < MIN_MOVE_M:
-        return "FAILURE", f"the cube moved {moved * 1000:+.1f} mm along the demonstrated {demo.axis} " \
-                          f"(< {MIN_MOVE_M * 1000:.0f} mm); the controller: {reason}"
-    if delta["tilt_deg"] > MAX_TILT_DEG:
-        return "FAILURE", f"the cube tilted {delta['tilt_deg']:.0f}° (> {MAX_TILT_DEG:.0f}°)"
-    if across > MAX_OFF_AXIS_M:
-        return "FAILURE", f"the cube left the grasp: {across * 1000:.0f} mm across {demo.axis}"
-    return "SUCCESS", reason
 
 
 def _error_row(error: JobError, seed: int) -> dict[str, Any]:
@@ -307,7 +280,7 @@ SLIDE_FIELDS = ("sequence", "object", "status", "distance_m", "target_n", "mean_
 SLIDE_OBJECTS = ("low", "mid", "tall")
 ESTIMATOR_FIELDS = ("estimator", "seed", "skill", "status", "controller_status", "ticks", "probe_ticks",
                     "jacobians_probed", "jacobians_reused", "jacobians_updated", "dx_mm", "dy_mm", "dz_mm", "tilt_deg",
-                    "jacobian_angle_deg", "reason")  # `funnels.estimators`
+                    "jacobian_angle_deg", "reference_angle_deg", "reason")  # `funnels.estimators`
 
 
 def _csv_of(fields: tuple[str, ...]) -> Recogniser:
@@ -468,7 +441,7 @@ def _robust_job(job: tuple[str, int, str | None, str, tuple[str, ...]]) -> list[
                                                echo=lambda line: None))
     rows = []
     skills = report["skills"] or [{"name": "-", "status": report["status"], "reason": report["reason"]}]
-    verdicts = [_judged_skill(sequence, skill) for skill in skills]
+    verdicts = [_judged_skill(sequence, skill, report) for skill in skills]
     outcome = report.get("verdict", report)  # the file's expectations of the object, if it has any
     run_status, run_reason = outcome["status"], outcome["reason"]
     if run_status == "SUCCESS" and any(status != "SUCCESS" for status, _ in verdicts):
@@ -487,12 +460,9 @@ def _robust_job(job: tuple[str, int, str | None, str, tuple[str, ...]]) -> list[
     return rows
 
 
-def _judged_skill(sequence: Any, skill: dict[str, Any]) -> tuple[str, str]:
-    """A skill's verdict in a sweep, as the generalisation experiments give it: a funnel whose
-    demonstration translated the cube succeeded only if the cube moved so (`judged_by_the_object`)."""
-    spec = sequence.skills.get(skill["name"])
-    demo = getattr(spec, "demo", None)
-    return judged_by_the_object(skill["status"], skill.get("reason", ""), skill.get("object_delta"), demo)
+def _judged_skill(sequence: Any, skill: dict[str, Any], report: dict[str, Any]) -> tuple[str, str]:
+    """A skill's verdict in a sweep: the task's, by the object (`Task.judge_skill`)."""
+    return sequence.task.judge_skill(sequence, skill, report)
 
 
 def _robust_error_row(error: JobError, seed: int) -> dict[str, Any]:

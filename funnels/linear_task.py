@@ -72,7 +72,8 @@ class LinearTask(Task):
             plant.disable(name)
         free = FreeMotionModel(plant.actuators, plant.sensors, [], [], np.zeros(len(plant.sensors)), "linear")
         normaliser = Normaliser(np.minimum(J, 0).sum(1), np.maximum(J, 0).sum(1) + 1e-12)
-        return Rig(plant, Deformation(free, normaliser), "linear", restart=lambda: plant.reset(seed))
+        return Rig(plant, Deformation(free, normaliser), "linear", restart=lambda: plant.reset(seed),
+                   snapshot=plant.snapshot, rewind=plant.restore)
 
     def true_jacobian(self, scene: LinearScene, time_s: float) -> np.ndarray:
         """J, or the slip's J once its time has passed (the free model is zero: Δs = s)."""

@@ -8,7 +8,7 @@ have known Jacobians and no contact; they are for tests, docs and benchmarks.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -108,6 +108,13 @@ class AnalyticPlant:
     def advance(self, seconds: float) -> None:
         self.time_s += seconds
 
+    def snapshot(self) -> dict[str, Any]:
+        """The plant's whole state, to come back to (`restore`): a reference probe leaves no trace."""
+        return {"a": self._a.copy(), "time_s": self.time_s}
+
+    def restore(self, snapshot: dict[str, Any]) -> None:
+        self._a, self.time_s = snapshot["a"].copy(), snapshot["time_s"]
+
     def disable(self, actuator: str) -> None:
         i = self.actuators.index(actuator)
         self._enabled[i] = False
@@ -156,6 +163,13 @@ class SlippingLinearPlant(AnalyticPlant):
         super().advance(seconds)
         if self._pivot is None and self.time_s >= self.after_s - 1e-9:
             self._pivot = self.actuation()
+
+    def snapshot(self) -> dict[str, Any]:
+        return {**super().snapshot(), "pivot": None if self._pivot is None else self._pivot.copy()}
+
+    def restore(self, snapshot: dict[str, Any]) -> None:
+        super().restore(snapshot)
+        self._pivot = None if snapshot["pivot"] is None else snapshot["pivot"].copy()
 
 
 class FirstOrderLag:

@@ -1,7 +1,7 @@
 """`funnels view LOG --out run.html`: a run replayed in a browser, from one self-contained HTML page.
 
 The page holds everything it shows: the log's data as JSON, its script and styles, and the recorded
-frames as JPEG data URIs. It loads nothing and needs no server, so it can be mailed, archived beside a
+frames as PNG data URIs. It loads nothing and needs no server, so it can be mailed, archived beside a
 paper's figures, or opened from a cluster's scratch folder. What it draws is what `inspect --tick` and
 `plot` draw, from the same records: the tree with each node's status and message at the selected tick
 (py_trees' colours), the funnels' error, Δs against target and actuation with the tick marked, the probes,
@@ -119,7 +119,8 @@ def frames_path(log: RunLog, log_path: Path, given: Path | None) -> Path | None:
 
 
 def load_frames(gif: Path, log: RunLog) -> list[dict[str, Any]]:
-    """The GIF's frames as JPEG data URIs, each with the tick it shows: the ticks the log's end record names,
+    """The GIF's frames as PNG data URIs (lossless, and smaller than JPEG for these flat renders), each with the
+    tick it shows: the ticks the log's end record names,
     or for a GIF given without them, every k-th tick from the first, as `run --record` keeps them."""
     from PIL import Image, ImageSequence, UnidentifiedImageError
 
@@ -144,8 +145,8 @@ def load_frames(gif: Path, log: RunLog) -> list[dict[str, Any]]:
     out = []
     for tick, picture in zip(recorded, pictures, strict=True):
         buffer = io.BytesIO()
-        picture.save(buffer, format="JPEG", quality=80)
-        out.append({"tick": tick, "src": "data:image/jpeg;base64," + base64.b64encode(buffer.getvalue()).decode()})
+        picture.save(buffer, format="PNG")
+        out.append({"tick": tick, "src": "data:image/png;base64," + base64.b64encode(buffer.getvalue()).decode()})
     return out
 
 

@@ -65,6 +65,10 @@ class Rig:
     observe: Callable[[dict[str, Any], frozenset[str]], None] | None = None  # every tick's record, running names
     summary: Callable[[], dict[str, Any]] | None = None  # what the task adds to the run's report
     empirical: Callable[[list[np.ndarray]], tuple[Normaliser, np.ndarray]] | None = None  # see normaliser_for
+    # the plant's whole state and the way back to it, exactly (a simulator's; a real hand has neither): what a
+    # reference probe at a funnel's exit needs, which must leave the run as it would have been without it
+    snapshot: Callable[[], Any] | None = None
+    rewind: Callable[[Any], None] | None = None  # back to a snapshot, which is then freed
 
     def __post_init__(self) -> None:
         sensors = tuple(self.plant.sensors)
@@ -141,6 +145,15 @@ class Task:
 
     def build_rig(self, scene: Any, seed: int, cache_dir: Path | None, show_progress: bool) -> Rig:
         raise NotImplementedError
+
+    def judge_skill(self, sequence: Any, skill: dict[str, Any], report: dict[str, Any]) -> tuple[str, str]:
+        """A skill's verdict in a sweep (robustness, estimators), by the object: (status, reason). By default an
+        in-hand one: a funnel whose demonstration translated the object succeeded only if the object moved so in
+        the hand (`funnels.verdict.judged_by_the_object`); a task whose skills do something else says how."""
+        from funnels.verdict import judged_by_the_object
+
+        demo = getattr(sequence.skills.get(skill["name"]), "demo", None)
+        return judged_by_the_object(skill["status"], skill.get("reason", ""), skill.get("object_delta"), demo)
 
     def true_jacobian(self, scene: Any, time_s: float) -> np.ndarray | None:
         """∂Δs/∂a of the scene's plant at `time_s`, sensors × actuators, where it is known exactly (an analytic

@@ -59,3 +59,31 @@ def judge(report: dict[str, Any], expect: Expectations) -> dict[str, Any]:
     else:
         status, reason = "SUCCESS", f"all {len(checks)} expectations met"
     return {"status": status, "reason": reason, "checks": checks}
+
+
+MIN_MOVE_M = 0.005  # a variation succeeds only when the object moved as demonstrated, at least this far,
+MAX_TILT_DEG = 15.0  # not tilted past this,
+MAX_OFF_AXIS_M = 0.010  # and not dropped: it left the grasp if it went this far across the demonstrated axis
+
+
+def judged_by_the_object(controller_status: str, reason: str, delta: dict[str, Any] | None,
+                         demo: Any) -> tuple[str, str]:
+    """A variation's verdict: the controller's SUCCESS counts only if the object moved as demonstrated.
+
+    In simulation the truth is the object, not the controller's own error. Without an object pose
+    (an analytic plant) or a demonstrated translation there is nothing to judge by, and the
+    controller's status stands.
+    """
+    if controller_status != "SUCCESS" or delta is None or demo is None or not getattr(demo, "translate_m", 0.0):
+        return controller_status, reason
+    axis = "xyz".index(demo.axis)
+    moved = delta["translation_m"][axis] * (1.0 if demo.translate_m > 0 else -1.0)
+    across = max(abs(v) for k, v in enumerate(delta["translation_m"]) if k != axis)
+    if moved < MIN_MOVE_M:
+        return "FAILURE", f"the cube moved {moved * 1000:+.1f} mm along the demonstrated {demo.axis} " \
+                          f"(< {MIN_MOVE_M * 1000:.0f} mm); the controller: {reason}"
+    if delta["tilt_deg"] > MAX_TILT_DEG:
+        return "FAILURE", f"the cube tilted {delta['tilt_deg']:.0f}° (> {MAX_TILT_DEG:.0f}°)"
+    if across > MAX_OFF_AXIS_M:
+        return "FAILURE", f"the cube left the grasp: {across * 1000:.0f} mm across {demo.axis}"
+    return "SUCCESS", reason

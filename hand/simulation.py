@@ -15,9 +15,11 @@ scaled (`benchmarks/step_response.py --world-scale`).
 from __future__ import annotations
 
 import contextlib
+import copy
 import os
 import tempfile
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -54,6 +56,7 @@ class Snapshot:
     flow_kg_s: np.ndarray
     time_s: float
     steps: int
+    extra: dict[str, Any]  # the Python side of the world: the sensors' noise, a subclass's own (`_SNAPSHOT`)
 
 
 class HandSimulation:
@@ -282,10 +285,15 @@ class HandSimulation:
                                      f"{self.link_group.get(point[4], 'body') if point[2] == self.hand else 'body'}")
 
     # ----------------------------------------------------------------- what only a simulator knows
+    _SNAPSHOT: tuple[str, ...] = ()  # a subclass's attributes that change as it runs (the arm's set-points)
+
     def snapshot(self) -> Snapshot:
-        """The whole state, physics and valves, to come back to (twin experiments, searches)."""
+        """The whole state, physics, valves, the sensors' noise and a subclass's own, to come back to exactly
+        (twin experiments, searches, a reference probe that must leave no trace)."""
+        extra = {name: copy.deepcopy(getattr(self, name)) for name in self._SNAPSHOT if hasattr(self, name)}
+        extra["noise"] = copy.deepcopy(self.sensor_model.rng.bit_generator.state)
         return Snapshot(self.client.saveState(), self.valves.air_mass_kg.copy(), self.valves.commanded.copy(),
-                        self.valves.flow_kg_s.copy(), self.time_s, self.steps)
+                        self.valves.flow_kg_s.copy(), self.time_s, self.steps, extra)
 
     def restore(self, snapshot: Snapshot) -> None:
         """Back to a snapshot of this same world (bodies are not re-created)."""
@@ -294,6 +302,10 @@ class HandSimulation:
         self.valves.commanded = snapshot.commanded.copy()
         self.valves.flow_kg_s = snapshot.flow_kg_s.copy()
         self.time_s, self.steps = snapshot.time_s, snapshot.steps
+        self.sensor_model.rng.bit_generator.state = copy.deepcopy(snapshot.extra["noise"])
+        for name in self._SNAPSHOT:
+            if name in snapshot.extra:
+                setattr(self, name, copy.deepcopy(snapshot.extra[name]))
 
     def forget(self, snapshot: Snapshot) -> None:
         """Free a snapshot no longer needed (PyBullet keeps every saved state until it is removed)."""

@@ -61,6 +61,8 @@ SLIDE_GRASP = {"ring.proximal": 0.25, "ring.distal": 0.15, "middle.proximal": 0.
 class TableScene(HandSimulation):
     """Panda, table, object and the soft hand; the hand starts just above the object's top."""
 
+    _SNAPSHOT = ("_arm_offset", "_q_from", "_q_to", "_q_steps", "_q_k", "_q_target", "_force_samples")
+
     fixed_base = False
     # Bullet multiplies two bodies' coefficients, so one number a body cannot give every pair its own:
     # the cube scene's silicone (3.0, against a 1.2 plastic cube: 3.6) would grip this table at 2.0.

@@ -173,7 +173,16 @@ class CubeTask(Task):
                    empirical=empirical,
                    demonstrate=_demonstrator(sim, CUBE), object_pose=_pose_of(sim, CUBE),
                    true_contacts=lambda: sim.contacts(CUBE), frame=lambda w, h: render_frame(sim, w, h),
-                   measure=MotionTrace(_pose_of(sim, CUBE)), observe=drop.observe, summary=drop.summary)
+                   measure=MotionTrace(_pose_of(sim, CUBE)), observe=drop.observe, summary=drop.summary,
+                   snapshot=sim.snapshot, rewind=_rewinder(sim))
+
+
+def _rewinder(sim: Any) -> Callable[[Any], None]:
+    def rewind(snapshot: Any) -> None:
+        sim.restore(snapshot)
+        sim.forget(snapshot)
+
+    return rewind
 
 
 class MotionTrace:
@@ -254,11 +263,43 @@ class SlideStats:
             "force_series_n": [round(f, 3) for f in self.forces]}}
 
 
+SLIDE_BAND_N = 1.0  # the paper's Fig. 7: the force held within ±1 N of where the slide began
+SLIDE_MIN_M = 0.45  # of the 50 cm the arm goes: the object slid with the hand, not left behind
+PRESS_MIN_N = 0.5  # a press reached the object: the fingers push it with at least this (the slide's ~1.3 N)
+
+
+def judge_slide(slide: dict[str, Any] | None) -> tuple[str, str]:
+    """A slide by the object and the force: held within the band, never losing contact, the whole way."""
+    if not slide:
+        return "FAILURE", "no slide: the tree never ran the skill named slide"
+    f = slide["force_n"]
+    figures = (f"force {f['min']:.2f}–{f['max']:.2f} N against {f['target']:.2f} ± {SLIDE_BAND_N:g} N over "
+               f"{slide['distance_m'] * 100:.1f} cm, contact lost {slide['contact_lost_ticks']} ticks")
+    held = f["min"] >= f["target"] - SLIDE_BAND_N and f["max"] <= f["target"] + SLIDE_BAND_N
+    ok = held and slide["distance_m"] >= SLIDE_MIN_M and slide["contact_lost_ticks"] == 0
+    return ("SUCCESS" if ok else "FAILURE"), figures
+
+
 class TableTask(Task):
     name = "table"
     scene_model = TableScene
     seed_effect = SEED_EFFECT
     can_render = True
+
+    def judge_skill(self, sequence: Any, skill: dict[str, Any], report: dict[str, Any]) -> tuple[str, str]:
+        """By the object and the force, not by in-hand motion (the object does not move in the hand here): a
+        tracking funnel by the slide it held the force through; another funnel (the press) by the fingers
+        pressing the object as it ended."""
+        spec = sequence.skills.get(skill["name"])
+        if getattr(spec, "track", False):
+            return judge_slide(report.get("slide"))
+        status, reason = skill["status"], skill.get("reason", "")
+        if skill.get("kind") != "funnel" or status != "SUCCESS":
+            return status, reason
+        pressed = sum(v for part, v in (skill.get("contacts_after_n") or {}).items() if part != "palm")
+        if pressed < PRESS_MIN_N:
+            return "FAILURE", f"the fingers press the object with {pressed:.2f} N (< {PRESS_MIN_N:g} N); " + reason
+        return "SUCCESS", f"{reason}; the fingers press the object with {pressed:.2f} N"
 
     def names(self, scene: TableScene) -> PlantNames:
         return _hand_names(arm=True)
@@ -295,7 +336,7 @@ class TableTask(Task):
                    empirical=empirical,
                    demonstrate=_demonstrator(sim, "object"), object_pose=_pose_of(sim, "object"),
                    true_contacts=lambda: sim.contacts("object"), measure=measure, frame=frame,
-                   observe=stats.observe, summary=stats.summary)
+                   observe=stats.observe, summary=stats.summary, snapshot=sim.snapshot, rewind=_rewinder(sim))
 
 
 CUBE_TASK = CubeTask()

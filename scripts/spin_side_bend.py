@@ -2,7 +2,7 @@
 
     python scripts/spin_side_bend.py [--workers 2] [--widths 0.044 0.045 0.046]   # the robust search (17 min)
     python scripts/spin_side_bend.py --search grid                   # the first search, at 4.5 cm only (3 min)
-    python scripts/spin_side_bend.py --search width --widths 0.05 0.06   # a path for each width (item 5 (d))
+    python scripts/spin_side_bend.py --search width --widths 0.05 0.06   # a path for each width
     python scripts/spin_side_bend.py --search local --around V4_SPIN_42 --widths 0.042 0.043 --seed 60 \
         --steps 0.06 0.06 0.02 0.03 0.03 0.03                            # steps about one path (40 by default)
     python scripts/spin_side_bend.py --replay [--widths 0.042 0.045 0.047] [--inclinations 0 30] [--grid | --per-width]

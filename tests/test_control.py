@@ -299,7 +299,7 @@ def test_normaliser_from_data_spans_the_data_and_widens_a_channel_that_did_not_m
     np.testing.assert_allclose(normaliser.difference(np.array([1.0, 0.5, 1.0])), [0.5, 1.0, 0.5])
 
 
-# ------------------------------------------------------------------ control v2 (issue 13)
+# ------------------------------------------------------------------ control: entry, stall, tracking
 def _probe_lagged(J: np.ndarray, tau_s: float, wrong_way: float = 0.0) -> np.ndarray:
     from funnels.plant import FirstOrderLag
 

@@ -50,7 +50,7 @@ def test_free_model_fits_held_out_free_motion_of_every_finger(free):
 
 
 def test_free_model_is_within_2_percent_of_span_on_its_grid_and_in_the_vented_corner(free):
-    """Issue 13: everywhere in the actuation box, vented corner included (v1 missed it by 28 %)."""
+    """Everywhere in the actuation box, vented corner included (v1 missed it by 28 %)."""
     from hand.free_motion import FREE_LEVELS, grid_points
 
     span = nominal_ranges(DEFAULT_HAND, CubeScene().model)
@@ -97,7 +97,7 @@ def test_demonstrated_shift_is_reproduced_in_the_pinch_grasp_and_the_cube_moves_
 
 
 def test_the_shift_learnt_at_4_5_cm_palm_up_moves_a_held_out_cube_at_a_held_out_angle(calibration_cache, tmp_path):
-    """Issue 16's generalisation, on a variation no experiment runs: 4.2 cm at 45°, from the frozen 4.5 cm
+    """The generalisation, on a variation no experiment runs: 4.2 cm at 45°, from the frozen 4.5 cm
     memory, judged by the cube (at least 5 mm along the demonstrated +x, tilted at most 15°)."""
     memory = tmp_path / "m.npz"
     path = ROOT / "sequences" / "shift.yaml"
@@ -122,7 +122,7 @@ def test_change_target_moves_the_cube_where_an_absolute_target_is_already_met(ca
     Shown at the sequence's earlier threshold, 0.025. At 0.015 (hand v2.1) the sag did not meet the
     absolute target, and the funnel did not meet it either (error 0.026 after 5 Jacobians).
     """
-    from funnels.experiments import MIN_MOVE_M
+    from funnels.verdict import MIN_MOVE_M
 
     memory = tmp_path / "m.npz"
     path = ROOT / "sequences" / "shift.yaml"
@@ -149,7 +149,7 @@ def _clamp_only(memory_dir: Path, cache: Path, *overrides: str, echo) -> dict:
 
 def test_a_stored_target_is_demonstrated_again_when_its_demonstration_changed_and_kept_in_another_scene(
         calibration_cache, tmp_path, monkeypatch):
-    """Session 16: a stored clamp memory demonstrated from another grasp (its start Δs 0.036 from the pinch's,
+    """A stored clamp memory demonstrated from another grasp (its start Δs 0.036 from the pinch's,
     whatever the push; most likely v3's first pinch) made the default 4.5 cm clamp run out of its 5 Jacobians.
     The memory now keeps what each target was demonstrated with: another demonstration, or the same scene
     formed with another grasp, is recorded again, with the stored Jacobians kept; another scene keeps the

@@ -112,6 +112,8 @@ def test_the_estimators_experiment_compares_them_on_a_slipping_plant_and_writes_
     for name in ("rls", "kalman"):
         assert int(rows[name]["jacobians_probed"]) == 1 and int(rows[name]["ticks"]) < int(rows["probe"]["ticks"])
         assert float(rows[name]["jacobian_angle_deg"]) < 20.0  # followed the slip
+    for row in rows.values():  # a J probed at the exit, on the analytic plant: the true J itself
+        assert float(row["reference_angle_deg"]) == pytest.approx(float(row["jacobian_angle_deg"]), abs=0.01)
     assert (out / "estimators.md").read_text().startswith("**estimators**")
     assert (out / "estimators.png").read_bytes()[:4] == b"\x89PNG"
     no_funnel = tmp_path / "open_loop.yaml"
@@ -119,3 +121,29 @@ def test_the_estimators_experiment_compares_them_on_a_slipping_plant_and_writes_
                          "skills:\n  g: {type: open_loop, steps: [{hold_s: 1}]}\ntree: g\n")
     assert main(["experiment", "estimators", str(no_funnel), "--out", str(tmp_path / "none")]) == 2
     assert "has no funnel skill" in capsys.readouterr().err
+
+
+def test_a_reference_probe_measures_the_deformation_jacobian_and_a_snapshot_undoes_it():
+    """`probe_jacobian` probes as a funnel does, free motion taken off: on s = J·a + f(a) with f known, the
+    result is J exactly; after it the plant's snapshot brings back the actuation and the time, and (slipped or
+    not) the same answers."""
+    from funnels.controller import probe_jacobian
+    from funnels.jacobian import Settling
+    from funnels.plant import SlippingLinearPlant
+
+    f_jacobian = np.array([[0.3, 0.0, 0.0], [0.0, 0.1, 0.0], [0.0, 0.0, 0.2]])
+    plant = AnalyticPlant(("a0", "a1", "a2"), ("s0", "s1", "s2"), lambda a: (J_BEFORE + f_jacobian) @ a,
+                          start=np.array([0.3, 0.4, 0.5]), free=lambda a: f_jacobian @ a,
+                          free_jacobian=lambda a: f_jacobian)
+    deformation = Deformation(plant.free_model(), Normaliser(np.zeros(3), np.ones(3)))
+    J = probe_jacobian(plant, deformation, [0, 1, 2], 0.04, Settling(), 0.2)
+    assert np.allclose(J, J_BEFORE, atol=1e-9)
+    slipping = SlippingLinearPlant(J_BEFORE, J_AFTER, after_s=1.0, start=np.array([0.3, 0.4, 0.5]))
+    snapshot = slipping.snapshot()
+    J = probe_jacobian(slipping, Deformation(slipping.free_model(), Normaliser(np.zeros(3), np.ones(3))),
+                       [0, 1], 0.04, Settling(), 0.2)
+    # it slipped while probing: the first column was read before the slip, the second after it
+    assert slipping.time_s > 1.0 and np.allclose(J[:, 0], J_BEFORE[:, 0]) and np.allclose(J[:, 1], J_AFTER[:, 1])
+    slipping.restore(snapshot)
+    assert slipping.time_s == 0.0 and slipping.jacobian_now() is J_BEFORE
+    assert np.allclose(slipping.actuation(), [0.3, 0.4, 0.5])

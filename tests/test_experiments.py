@@ -95,8 +95,8 @@ def test_experiment_cli_refuses_a_set_it_would_ignore_or_overwrite(capsys):
 
 
 def test_a_variation_succeeds_only_when_the_cube_moved_as_demonstrated():
-    from funnels.experiments import judged_by_the_object
     from funnels.tree.schema import Demo
+    from funnels.verdict import judged_by_the_object
 
     demo = Demo(translate_m=0.01, axis="x")
 
@@ -149,21 +149,20 @@ def test_a_job_that_failed_on_every_attempt_is_an_error_row_and_the_others_are_k
 def test_a_sweep_judges_a_translating_funnel_by_the_cube_not_by_its_error():
     """Robustness counts a shift only if the cube moved as demonstrated, as the generalisation
     experiments do: the controller's SUCCESS with the cube 3 mm along is a failure."""
-    from funnels.experiments import _judged_skill
     from funnels.tree.loader import load_sequence
 
     sequence = load_sequence(ROOT / "sequences" / "shift.yaml")
     skill = {"name": "shift", "status": "SUCCESS", "reason": "error under threshold",
              "object_delta": {"translation_m": [0.003, 0.0, 0.0], "tilt_deg": 2.0}}
-    assert _judged_skill(sequence, skill)[0] == "FAILURE"
+    assert sequence.task.judge_skill(sequence, skill, {})[0] == "FAILURE"
     skill["object_delta"]["translation_m"] = [0.006, 0.0, 0.0]
-    assert _judged_skill(sequence, skill) == ("SUCCESS", "error under threshold")
+    assert sequence.task.judge_skill(sequence, skill, {}) == ("SUCCESS", "error under threshold")
     skill["status"] = "FAILURE"  # a controller failure stays one
-    assert _judged_skill(sequence, skill)[0] == "FAILURE"
+    assert sequence.task.judge_skill(sequence, skill, {})[0] == "FAILURE"
 
 
 def test_the_robustness_command_ends_with_succeeded_and_variations(calibration_cache, tmp_path, capsys):
-    """Issue 15's contract: the last line is one JSON object with `succeeded` and `variations`,
+    """The command's contract: the last line is one JSON object with `succeeded` and `variations`,
     counted by the cube as the CSV judges each skill."""
     import csv
     import json

@@ -157,7 +157,7 @@ def test_pinch_grasp_holds_the_cube_for_ten_seconds_between_the_right_angles(inc
 @pytest.mark.parametrize("inclination", [0.0, 90.0, 180.0, 270.0])
 @pytest.mark.parametrize("width_m", [0.028, 0.032, 0.036, 0.045, 0.050, 0.060])
 def test_the_clamp_holds_the_papers_widths_at_four_inclinations_for_ten_seconds(width_m, inclination):
-    """Issue 14: drift under 3 mm, off the palm, between thumb and the middle and ring pads."""
+    """The pinch holds: drift under 3 mm, off the palm, between thumb and the middle and ring pads."""
     _holds(width_m, inclination, 0.003)
 
 
@@ -335,7 +335,7 @@ def test_free_motion_lanes_follow_the_kinematic_tree_and_sampling_them_at_once_i
 
 @pytest.mark.parametrize("width_m", [0.028, 0.03, 0.034, 0.045, 0.06])
 def test_an_open_loop_swing_shifts_the_pinched_cube_a_centimetre_and_the_gait_passes_it_to_the_little_finger(width_m):
-    """Issue 14, item 5 (b)-(d): the plant can do what the shift and gait funnels must learn, at the paper's
+    """The plant can do what the shift and gait funnels must learn, at the paper's
     narrowest and widest cubes too (a cube under 3.8 cm is pinched by the ring pad alone, 9-12 mm higher)."""
     from hand.open_loop import find_shift, replay_shift_and_pass
 
@@ -353,7 +353,7 @@ def test_an_open_loop_swing_shifts_the_pinched_cube_a_centimetre_and_the_gait_pa
 
 @pytest.mark.parametrize("finger", ["index", "middle", "ring", "little"])
 def test_the_thumb_tip_pad_meets_every_fingertip_pad_face_to_face_in_free_motion(finger):
-    """Issue 14's Kapandji test (item 3), on the hand (v3; v2.3's 12 mm metacarpal meets the little finger only,
+    """The Kapandji test on the hand (v3; v2.3's 12 mm metacarpal meets the little finger only,
     `test_a_longer_metacarpal_...`): within 2 mm, the pads at least 120° apart, inside the actuators' range."""
     from hand.reach import OPPOSED, thumb_reach
 
@@ -368,7 +368,7 @@ def test_the_thumb_tip_pad_meets_every_fingertip_pad_face_to_face_in_free_motion
 
 @pytest.mark.parametrize("width_m, middle", [(0.029, 0.51), (0.035, 0.51), (0.045, 0.813)])  # hand v3's pinches
 def test_funnels_scene_hold_prints_the_grasp_it_formed_and_whether_it_held(width_m, middle, calibration_cache, capsys):
-    """Issue 14, item 4: `funnels scene FILE --hold-s S` ends with one JSON line (held, drift_m, contacts_n);
+    """`funnels scene FILE --hold-s S` ends with one JSON line (held, drift_m, contacts_n);
     it names the actuation the grasp was formed with, which for a cube under 3.8 cm is the narrow pinch."""
     from funnels.cli import main
 

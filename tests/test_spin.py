@@ -1,4 +1,4 @@
-"""Hand v4's side chambers and the open-loop 90° turn they make possible (issue 14, item 5 (a))."""
+"""Hand v4's side chambers and the open-loop 90° turn they make possible."""
 
 from dataclasses import replace
 from pathlib import Path
@@ -123,7 +123,7 @@ def test_v4_shifts_the_papers_narrowest_and_widest_cube_and_its_own_pass_hands_i
         width_m, monkeypatch):
     """Items 5 (b)-(d) on hand v4, judged by the cube: a swing shifts the cube 1 cm towards the little finger, and v4's
     pass (`PASSES["v4"]`) leaves it on the little finger, off the ring, untilted. v3's pass, which v4 used until its
-    side chambers were made smaller (session 19), tips the 2.8 cm cube on v4."""
+    side chambers were made smaller, tips the 2.8 cm cube on v4."""
     from hand.open_loop import find_shift, replay_shift_and_pass
 
     swing = find_shift(width_m, hand="v4")

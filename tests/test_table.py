@@ -52,6 +52,17 @@ def test_without_feedback_the_force_leaves_the_band_for_every_object(runs):
         assert force["min"] < force["target"] - 1.0 or force["max"] > force["target"] + 1.0, (obj, force)
 
 
+def test_the_sweeps_judge_a_slide_by_its_force_band_as_fig_7_does(runs):
+    """The table task's verdict for a tracking funnel (what the robustness and estimators sweeps count): each
+    feedback slide held, each open-loop one not."""
+    from hand.tasks import judge_slide
+
+    for obj in ("low", "mid", "tall"):
+        assert judge_slide(runs[("table_sliding", obj)]["slide"])[0] == "SUCCESS", obj
+        status, reason = judge_slide(runs[("table_sliding_open_loop", obj)]["slide"])
+        assert status == "FAILURE" and "± 1 N" in reason, (obj, reason)
+
+
 def _slide_report(seed: int, cache: Path, tmp: Path) -> dict:
     from funnels.tree.executor import RunOptions, run_sequence
     from funnels.tree.loader import load_sequence

@@ -1,4 +1,4 @@
-"""The seam between control and plants (issue 12): tasks by entry point, and funnels/ blind to hand/."""
+"""The seam between control and plants: tasks by entry point, and funnels/ blind to hand/."""
 
 import ast
 import json
@@ -234,3 +234,24 @@ def test_a_scene_that_names_no_task_is_an_error_naming_the_field_when_several_ar
     assert main(["validate", str(path)]) == 2
     assert "scene.task: required field missing: the task the scene is of, one of cube, linear, table" in \
         capsys.readouterr().err
+
+
+def test_the_table_task_judges_its_press_by_the_force_on_the_object_not_by_motion_in_the_hand():
+    """The press moves the hand onto the object, so the object shifts in the hand's frame by centimetres: the
+    in-hand judge would call that leaving the grasp. The table's judge asks whether the fingers press it."""
+    sequence = load_sequence(ROOT / "sequences" / "table_sliding.yaml")
+    press = {"name": "press", "kind": "funnel", "status": "SUCCESS", "reason": "error 0.0069 < 0.04",
+             "object_delta": {"translation_m": [0.002, 0.030, -0.034], "tilt_deg": 0.7},
+             "contacts_after_n": {"middle": 0.57, "ring": 1.14}}
+    assert registered_tasks()["cube"].judge_skill(sequence, press, {})[0] == "FAILURE"  # the in-hand judge
+    status, reason = sequence.task.judge_skill(sequence, press, {})
+    assert status == "SUCCESS" and "1.71 N" in reason
+    press["contacts_after_n"] = {"palm": 2.0, "ring": 0.1}  # the palm on it, the fingers hardly
+    assert sequence.task.judge_skill(sequence, press, {})[0] == "FAILURE"
+    hold = {"name": "hold", "kind": "funnel", "status": "INTERRUPTED", "reason": "stopped by its parent"}
+    slide = {"distance_m": 0.486, "contact_lost_ticks": 0, "force_n": {"target": 1.30, "min": 1.22, "max": 1.50}}
+    assert sequence.task.judge_skill(sequence, hold, {"slide": slide})[0] == "SUCCESS"
+    for spoilt in ({"force_n": {"target": 1.30, "min": 0.2, "max": 1.5}}, {"distance_m": 0.27},
+                   {"contact_lost_ticks": 3}):
+        assert sequence.task.judge_skill(sequence, hold, {"slide": {**slide, **spoilt}})[0] == "FAILURE", spoilt
+    assert sequence.task.judge_skill(sequence, hold, {})[0] == "FAILURE"  # no slide ran

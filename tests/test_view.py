@@ -252,7 +252,7 @@ def test_the_shift_replays_in_chromium_with_its_frames(tmp_path, browser, capsys
     assert moved["object_turn_deg"] == pytest.approx(delta["yaw_deg"], abs=0.01) and moved["object_x_mm"] > 5
     _check_in_browser(browser, log, [1, 12, RunLog.read(log).ticks[-1]["tick"]], capsys)
     frame = browser.find_element("id", "frame")
-    assert frame.get_attribute("src").startswith("data:image/jpeg;base64,")
+    assert frame.get_attribute("src").startswith("data:image/png;base64,")
     assert int(frame.get_attribute("data-tick")) == 3  # the slider's tick, whose frame the run kept
     shot = tmp_path / "view.png"
     browser.save_screenshot(str(shot))

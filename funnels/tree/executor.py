@@ -59,6 +59,9 @@ class RunOptions:
     should_stop: Callable[[], bool] = lambda: False
     defer_interrupts: Callable[[], contextlib.AbstractContextManager[None]] = contextlib.nullcontext  # Sigint.deferring
     on_view: Callable[[int, str], None] | None = None  # receives the tree exactly as the live view draws it
+    # called as each funnel finishes, before the plant moves on: (skill name, its controller, the rig); the
+    # estimators experiment probes a reference J there (and rewinds the plant, so the run goes on unchanged)
+    on_funnel_exit: Callable[[str, Any, Rig], None] | None = None
 
 
 def memory_provenance(path: Path, memory: FunnelMemory | None) -> dict[str, Any]:
@@ -304,7 +307,8 @@ def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -
                "actuators": list(rig.plant.actuators), "funnels": funnels})  # what `funnels plot` labels
     period = 1.0 / control.rate_hz
     view = _View(options, tree_record)
-    recorder = _TickRecorder(builder, ordered, rig, log, view, period, options.record is not None)
+    recorder = _TickRecorder(builder, ordered, rig, log, view, period, options.record is not None,
+                             options.on_funnel_exit)
     tree = py_trees.trees.BehaviourTree(root)
     tree.add_pre_tick_handler(recorder.before)  # the leaves' clock
     tree.add_post_tick_handler(recorder.after)  # the log, the task's observer, the live view, the frames
@@ -495,9 +499,10 @@ class _TickRecorder:
     task's observer, the live view and, when recording, a frame with its caption."""
 
     def __init__(self, builder: TreeBuilder, ordered: list[tuple[Any, Any]], rig: Rig, log: _LogWriter,
-                 view: _View, period: float, recording: bool):
+                 view: _View, period: float, recording: bool,
+                 on_funnel_exit: Callable[[str, Any, Rig], None] | None = None):
         self.builder, self.ordered, self.rig, self.log, self.view = builder, ordered, rig, log, view
-        self.period, self.recording = period, recording
+        self.period, self.recording, self.on_funnel_exit = period, recording, on_funnel_exit
         self.names_by_id = {info.id: info.name for info, _ in ordered}
         self.seen_events: dict[int, int] = {}
         self.frames: list[np.ndarray] = []
@@ -511,6 +516,11 @@ class _TickRecorder:
         states = {info.id: NodeState(b.status.value, b.feedback_message) for info, b in self.ordered}
         record = _tick_record(tick, tick * self.period, states, builder, rig, self.seen_events)
         self.log.write(record)
+        if self.on_funnel_exit is not None:
+            exited = {e["skill"] for e in record.get("exits", ())}
+            for leaf in builder.leaves:
+                if isinstance(leaf, FunnelLeaf) and leaf.name in exited:
+                    self.on_funnel_exit(leaf.name, leaf.controller, rig)
         if rig.observe is not None:
             rig.observe(record, frozenset(self.names_by_id[k] for k, v in states.items() if v.status == "RUNNING"))
         self.view.show(tick, states, builder, record)
