@@ -246,7 +246,10 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         except ImportError:
             print("funnels experiment: --cluster needs Ray: pip install 'funnels[cluster]'", file=sys.stderr)
             return EXIT_BAD_INPUT
-    if args.only and args.name in ("table-sliding", "robustness", "estimators"):
+    if args.over is not None and args.name != "estimators":
+        print(f"funnels experiment {args.name}: --over is taken by estimators only", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if args.only and (args.name in ("table-sliding", "robustness") or (args.name == "estimators" and not args.over)):
         print(f"funnels experiment {args.name}: --only is not taken (it names a variation of object-size, "
               "inclination or disabled)", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -285,8 +288,12 @@ def cmd_experiment(args: argparse.Namespace) -> int:
                   file=sys.stderr)
             return EXIT_BAD_INPUT
         out = args.out or Path("experiments") / args.name
-        rows = run_estimators(Path(args.file), out, args.workers or os.cpu_count() or 1, args.seeds, args.cache,
-                              tuple(args.set or ()))
+        try:
+            rows = run_estimators(Path(args.file), out, args.workers or os.cpu_count() or 1, args.seeds, args.cache,
+                                  tuple(args.set or ()), args.over, tuple(args.only or ()))
+        except ValueError as error:  # --over the task has no sweep for, --only no variation of it, not one funnel
+            print(f"funnels experiment estimators: {error}", file=sys.stderr)
+            return EXIT_BAD_INPUT
         print(json.dumps({"experiment": "estimators", "runs": len(rows),
                           "succeeded": {e: sum(r["status"] == "SUCCESS" for r in rows if r["estimator"] == e)
                                         for e in dict.fromkeys(r["estimator"] for r in rows)},
@@ -520,6 +527,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--only", action="append", metavar="VARIATION", default=None,
                    help="object-size, inclination, disabled: run only this variation (repeatable; e.g. 2.8, 270, "
                         "'thumb.scaffold.2 + little.distal'); the skill is still learnt first")
+    p.add_argument("--over", choices=("object-size", "inclination", "disabled"), default=None,
+                   help="estimators: run each estimator in each variation of this experiment (with --only: those)")
     p.add_argument("--baseline", type=Path, default=None,
                    help="table-sliding: the sequence without feedback (default FILE's *_open_loop.yaml)")
     p.set_defaults(run=cmd_experiment)

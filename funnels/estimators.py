@@ -22,13 +22,17 @@ from funnels.controller import FunnelController, probe_jacobian
 from funnels.experiments import (
     ESTIMATOR_FIELDS,
     START_OFFSET_M,
+    Variation,
     _judged_skill,
     _run_sequence,
     _write,
     check_outputs,
+    check_overrides,
+    chosen,
     csv_text,
     map_jobs,
     start_overrides,
+    variations,
 )
 from funnels.files import SOFTWARE, atomic_write, picture_of_ours
 from funnels.jacobian import ESTIMATORS, angle_deg
@@ -38,12 +42,13 @@ from funnels.tree.loader import load_sequence
 from funnels.tree.schema import FunnelSpec
 
 
-def _job(job: tuple[str, str, int, str | None, str, tuple[str, ...]]) -> list[dict[str, Any]]:
-    file, estimator, seed, cache, folder, overrides = job
+def _job(job: tuple[str, str, int, str | None, str, tuple[str, ...], str]) -> list[dict[str, Any]]:
+    file, estimator, seed, cache, folder, overrides, variation = job
     base = load_sequence(Path(file), overrides)
     funnels = [n for n, s in base.skills.items() if isinstance(s, FunnelSpec)]
     own = [n for n in funnels if base.skills[n].target_from is None]  # the others share their source's memory
-    memory = {n: Path(folder) / f"{estimator}-{seed}-{n}.npz" for n in own}
+    tag = "".join(c if c.isalnum() else "_" for c in variation)
+    memory = {n: Path(folder) / f"{estimator}-{seed}-{tag}-{n}.npz" for n in own}
     settings = [f"skills.{n}.{key}" for n in funnels for key in (f"jacobian={estimator}", "broyden=false")]
     moved = start_overrides(base, seed) if seed and base.task.start_fields else []  # seed 0: the file's own start
     sequence = load_sequence(Path(file), [*overrides, *moved, *settings,
@@ -58,7 +63,8 @@ def _job(job: tuple[str, str, int, str | None, str, tuple[str, ...]]) -> list[di
         delta = skill.get("object_delta") or {}
         t = delta.get("translation_m", [float("nan")] * 3)
         angles = exits.angles.get(skill["name"], {})
-        rows.append({"estimator": estimator, "seed": seed, "skill": skill["name"], "status": status,
+        rows.append({"estimator": estimator, "variation": variation, "seed": seed, "skill": skill["name"],
+                     "status": status,
                      "controller_status": skill["status"], "ticks": skill["ticks"],
                      "probe_ticks": round(skill.get("probe_time_s", 0.0) / period),
                      "jacobians_probed": skill.get("jacobians_probed", 0),
@@ -107,19 +113,32 @@ class ExitJacobians:
 
 
 def run_estimators(file: Path, out: Path, workers: int, seeds: int, cache_dir: Path | None = None,
-                   overrides: tuple[str, ...] = ()) -> list[dict[str, Any]]:
-    """Each estimator from `seeds` starts; a CSV row per run and funnel, a table and a plot."""
+                   overrides: tuple[str, ...] = (), over: str | None = None,
+                   only: tuple[str, ...] = ()) -> list[dict[str, Any]]:
+    """Each estimator from `seeds` starts, in the file's scene or, `over` an experiment's variations (object-size,
+    inclination, disabled; those `only` names), in each of them, every run learning from an empty memory; a CSV
+    row per run and funnel, a table and a plot."""
+    if over is not None:
+        check_overrides(over, file, overrides)  # a --set of the field it varies: refused
+    varied = [Variation("", ())] if over is None else chosen(variations(over, file, overrides), only)
     check_outputs("estimators", out)
     out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as folder:
-        jobs = [(str(file), e, k, str(cache_dir) if cache_dir else None, folder, overrides)
-                for e in ESTIMATORS for k in range(seeds)]
+        jobs = [(str(file), e, k, str(cache_dir) if cache_dir else None, folder, (*overrides, *v.overrides), v.label)
+                for e in ESTIMATORS for v in varied for k in range(seeds)]
         rows = [row for result in map_jobs(_job, jobs, workers) for row in result]
     _write("estimators", out, "estimators.csv", csv_text(ESTIMATOR_FIELDS, rows))
     task = load_sequence(file, overrides).task
-    _write("estimators", out, "estimators.md", table(rows, seeds, task.start_fields is not None, task.seed_effect))
+    _write("estimators", out, "estimators.md", table(rows, seeds, task.start_fields is not None, task.seed_effect,
+                                                     over, len(varied)))
     plot(rows, out / "estimators.png", file.name)
     return rows
+
+
+def _failed(rows: list[dict[str, Any]]) -> str:
+    """Which runs failed, by variation and seed (— when none did)."""
+    failed = [(r.get("variation") or "", r["seed"]) for r in rows if r["status"] != "SUCCESS"]
+    return "; ".join(f"{v + ', ' if v else ''}seed {k}" for v, k in failed) or "—"
 
 
 def _mean(values: list[float]) -> str:
@@ -127,14 +146,16 @@ def _mean(values: list[float]) -> str:
     return f"{np.mean(finite):.1f}" if finite else "n/a"
 
 
-def table(rows: list[dict[str, Any]], seeds: int, perturbed: bool, seed_effect: str = "") -> str:
+def table(rows: list[dict[str, Any]], seeds: int, perturbed: bool, seed_effect: str = "", over: str | None = None,
+          variations_run: int = 1) -> str:
     start = (f"seed 0 the file's own, the others perturbed ±{START_OFFSET_M * 1000:g} mm and ±5°" if perturbed
              else f"seeds 0 to {seeds - 1}: {seed_effect}" if seeds > 1 and seed_effect
              else "the file's own")
-    lines = [f"**estimators**: each from {seeds} start(s) ({start}), judged by the object.",
+    scope = f" in each of {variations_run} {over} variations" if over else ""
+    lines = [f"**estimators**: each from {seeds} start(s) ({start}){scope}, judged by the object.",
              "", "| estimator | skill | succeeded | control periods (mean) | of them probing (mean) | Jacobians probed "
-             "(mean) | refined (mean) | at its exit: angle to the true J, ° (mean) | to a J probed there, ° (mean) |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "(mean) | refined (mean) | at its exit: angle to the true J, ° (mean) | to a J probed there, ° (mean) "
+             "| failed |", "|---|---|---|---|---|---|---|---|---|---|"]
     for estimator in ESTIMATORS:
         for skill in dict.fromkeys(r["skill"] for r in rows):
             mine = [r for r in rows if r["estimator"] == estimator and r["skill"] == skill]
@@ -145,7 +166,7 @@ def table(rows: list[dict[str, Any]], seeds: int, perturbed: bool, seed_effect: 
                          f"{_mean([r['probe_ticks'] for r in mine])} | {_mean([r['jacobians_probed'] for r in mine])} "
                          f"| {_mean([r['jacobians_updated'] for r in mine])} | "
                          f"{_mean([r['jacobian_angle_deg'] for r in mine])} | "
-                         f"{_mean([r['reference_angle_deg'] for r in mine])} |")
+                         f"{_mean([r['reference_angle_deg'] for r in mine])} | {_failed(mine)} |")
     return "\n".join(lines) + "\n"
 
 

@@ -278,7 +278,7 @@ ROBUSTNESS_FIELDS = ("seed", "offset_x_mm", "offset_y_mm", "yaw_deg", "run_statu
 SLIDE_FIELDS = ("sequence", "object", "status", "distance_m", "target_n", "mean_n", "min_n", "max_n", "in_band",
                 "contact_lost_ticks", "max_penetration_m")
 SLIDE_OBJECTS = ("low", "mid", "tall")
-ESTIMATOR_FIELDS = ("estimator", "seed", "skill", "status", "controller_status", "ticks", "probe_ticks",
+ESTIMATOR_FIELDS = ("estimator", "variation", "seed", "skill", "status", "controller_status", "ticks", "probe_ticks",
                     "jacobians_probed", "jacobians_reused", "jacobians_updated", "dx_mm", "dy_mm", "dz_mm", "tilt_deg",
                     "jacobian_angle_deg", "reference_angle_deg", "reason")  # `funnels.estimators`
 

@@ -147,3 +147,31 @@ def test_a_reference_probe_measures_the_deformation_jacobian_and_a_snapshot_undo
     slipping.restore(snapshot)
     assert slipping.time_s == 0.0 and slipping.jacobian_now() is J_BEFORE
     assert np.allclose(slipping.actuation(), [0.3, 0.4, 0.5])
+
+
+def test_the_estimators_run_over_an_experiments_variations_and_name_the_ones_that_failed(tmp_path, capsys):
+    """`--over disabled`: every estimator with each set of 1–3 of the funnel's actuators disabled, each from an
+    empty memory. With one of three actuators gone the 3-D target is out of reach: those runs fail, for every
+    estimator alike, and the table names them."""
+    import csv
+    import json
+    from pathlib import Path
+
+    from funnels.cli import main
+
+    slip = Path(__file__).resolve().parents[1] / "sequences" / "linear_slip.yaml"
+    out = tmp_path / "est"
+    assert main(["experiment", "estimators", str(slip), "--over", "disabled", "--only", "r", "--only", "p + q",
+                 "--seeds", "1", "--workers", "1", "--out", str(out)]) == 0
+    capsys.readouterr()
+    rows = list(csv.DictReader((out / "estimators.csv").open()))
+    assert sorted({r["variation"] for r in rows}) == ["p + q", "r"]
+    assert len(rows) == 2 * len(ESTIMATORS)
+    assert all(r["status"] == "FAILURE" for r in rows)  # s is 3-D, two or one actuators cannot reach it
+    table = (out / "estimators.md").read_text()
+    assert "in each of 2 disabled variations" in table and "p + q, seed 0" in table
+    assert main(["experiment", "estimators", str(slip), "--over", "object-size", "--out", str(tmp_path / "x")]) == 2
+    assert "has no object-size experiment" in capsys.readouterr().err
+    assert main(["experiment", "estimators", str(slip), "--only", "r", "--out", str(tmp_path / "y")]) == 2
+    assert main(["experiment", "robustness", str(slip), "--over", "disabled", "--out", str(tmp_path / "z")]) == 2
+    assert "--over is taken by estimators only" in capsys.readouterr().err
