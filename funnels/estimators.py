@@ -141,6 +141,14 @@ def _failed(rows: list[dict[str, Any]]) -> str:
     return "; ".join(f"{v + ', ' if v else ''}seed {k}" for v, k in failed) or "—"
 
 
+def _split_mean(rows: list[dict[str, Any]], key: str) -> str:
+    """The mean over the runs that succeeded, and over those that failed (a failed funnel may end on a J that
+    points the other way: averaged together, the two say nothing)."""
+    ok = _mean([r[key] for r in rows if r["status"] == "SUCCESS"])
+    failed = [r[key] for r in rows if r["status"] != "SUCCESS"]
+    return f"{ok} / {_mean(failed)}" if failed else ok
+
+
 def _mean(values: list[float]) -> str:
     finite = [v for v in values if v == v]
     return f"{np.mean(finite):.1f}" if finite else "n/a"
@@ -154,8 +162,8 @@ def table(rows: list[dict[str, Any]], seeds: int, perturbed: bool, seed_effect: 
     scope = f" in each of {variations_run} {over} variations" if over else ""
     lines = [f"**estimators**: each from {seeds} start(s) ({start}){scope}, judged by the object.",
              "", "| estimator | skill | succeeded | control periods (mean) | of them probing (mean) | Jacobians probed "
-             "(mean) | refined (mean) | at its exit: angle to the true J, ° (mean) | to a J probed there, ° (mean) "
-             "| failed |", "|---|---|---|---|---|---|---|---|---|---|"]
+             "(mean) | refined (mean) | at its exit: angle to the true J, ° (mean) | to a J probed there, ° (mean: "
+             "runs that succeeded / failed) | failed |", "|---|---|---|---|---|---|---|---|---|---|"]
     for estimator in ESTIMATORS:
         for skill in dict.fromkeys(r["skill"] for r in rows):
             mine = [r for r in rows if r["estimator"] == estimator and r["skill"] == skill]
@@ -166,7 +174,7 @@ def table(rows: list[dict[str, Any]], seeds: int, perturbed: bool, seed_effect: 
                          f"{_mean([r['probe_ticks'] for r in mine])} | {_mean([r['jacobians_probed'] for r in mine])} "
                          f"| {_mean([r['jacobians_updated'] for r in mine])} | "
                          f"{_mean([r['jacobian_angle_deg'] for r in mine])} | "
-                         f"{_mean([r['reference_angle_deg'] for r in mine])} | {_failed(mine)} |")
+                         f"{_split_mean(mine, 'reference_angle_deg')} | {_failed(mine)} |")
     return "\n".join(lines) + "\n"
 
 

@@ -154,7 +154,6 @@ def test_the_estimators_run_over_an_experiments_variations_and_name_the_ones_tha
     empty memory. With one of three actuators gone the 3-D target is out of reach: those runs fail, for every
     estimator alike, and the table names them."""
     import csv
-    import json
     from pathlib import Path
 
     from funnels.cli import main
