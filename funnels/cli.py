@@ -157,11 +157,26 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"{args.file}: scene.task: --record needs frames, and the {sequence.task.name} task cannot render",
               file=sys.stderr)
         return EXIT_BAD_INPUT
-    with Sigint() as sigint:  # Ctrl-C: a clean stop at the next tick; at once before the tree runs
-        options = _options(args, log=args.log, report=args.report, live=not args.no_live, fresh=args.fresh,
-                           frozen=args.frozen, record=args.record, should_stop=sigint.requested,
-                           defer_interrupts=sigint.deferring)
-        report = run_sequence(sequence, options)
+    server = None
+    if args.serve is not None:  # bound before any work: a port in use, or not loopback, is bad input
+        from funnels.serve import LiveRun, LiveServer, ServeAddressError, parse_address
+
+        try:
+            server = LiveServer(LiveRun(), *parse_address(args.serve)).start()
+        except (ServeAddressError, OSError) as error:
+            print(f"funnels run: {error if isinstance(error, ServeAddressError) else f'--serve {args.serve}: {error}'}",
+                  file=sys.stderr)
+            return EXIT_BAD_INPUT
+        print(f"funnels run: the run, live, at {server.url} (until it ends)", file=sys.stderr, flush=True)
+    try:
+        with Sigint() as sigint:  # Ctrl-C: a clean stop at the next tick; at once before the tree runs
+            options = _options(args, log=args.log, report=args.report, live=not args.no_live, fresh=args.fresh,
+                               frozen=args.frozen, record=args.record, should_stop=sigint.requested,
+                               defer_interrupts=sigint.deferring, on_record=server.live.add if server else None)
+            report = run_sequence(sequence, options)
+    finally:
+        if server is not None:
+            server.close()
     summary = {k: report[k] for k in ("sequence", "status", "reason", "ticks", "sim_time_s", "wall_time_s")}
     if "verdict" in report:  # the file's expectations of the object: the run's outcome
         summary["verdict"] = {k: report["verdict"][k] for k in ("status", "reason")}
@@ -503,6 +518,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--frozen", action="store_true", help="never write memories")
     p.add_argument("--no-live", action="store_true", help="plain progress lines instead of the live tree")
     p.add_argument("--record", type=_file_to_write, metavar="OUT.gif", help="a GIF of the run (tasks that render)")
+    p.add_argument("--serve", metavar="HOST:PORT", default=None, help="serve `funnels view`'s page live while the "
+                                                                      "run goes on, on loopback (127.0.0.1:8765)")
     p.set_defaults(run=cmd_run)
     p = with_common(sub.add_parser("scene", help="the sequence's scene at its start: a PNG, and whether it holds"))
     p.add_argument("file", help="a sequence file")

@@ -62,6 +62,8 @@ def replay_data(log: RunLog, frames: list[dict[str, Any]]) -> dict[str, Any]:
 def _run_series(log: RunLog) -> dict[str, Any]:
     """The whole run, open-loop skills included: every actuator that moved, and what the task measures of the
     object each tick (`measure`: the table's contact force, say), where every tick has it."""
+    if not log.ticks:  # a live run that has not ticked yet
+        return {"time_s": [], "actuation": {}, "measure": {}}
     measured = [set(r["measure"]) for r in log.ticks if isinstance(r.get("measure"), dict)]
     common = set.intersection(*measured) if measured and len(measured) == len(log.ticks) else set()
     keys = [k for k in log.ticks[0].get("measure", {}) if k in common]  # in the task's own order
@@ -151,23 +153,27 @@ def load_frames(gif: Path, log: RunLog) -> list[dict[str, Any]]:
 
 
 # ------------------------------------------------------------------------------ the page
-def replay_page(log: RunLog, frames: list[dict[str, Any]] | None = None, log_name: str = "") -> str:
-    """The page's HTML. The log must be of the current format and hold at least one tick (ReplayError)."""
+def replay_page(log: RunLog, frames: list[dict[str, Any]] | None = None, log_name: str = "",
+                live: bool = False) -> str:
+    """The page's HTML. The log must be of the current format and hold at least one tick (ReplayError), unless
+    the page is `live` (`run --serve`): then it may be a run that has not ticked yet, and the page follows it."""
     if log.format != LOG_FORMAT:
         raise ReplayError(f"{log_name}:{log.tree_line}: a run log of format {log.format}, written by an older "
                           f"funnels (this one replays format {LOG_FORMAT}, which records each funnel's exit and "
                           "the run's summary): run the sequence again with --log")
-    if not log.ticks:
+    if not log.ticks and not live:
         reason = f" ({log.end['status']}: {log.end['reason']})" if log.end else ""
         raise ReplayError(f"{log_name}: the run ended before its first tick{reason}: there is nothing to replay")
-    data = replay_data(log, frames or [])
-    first = data["ticks"][0]
+    data = {**replay_data(log, frames or []), "live": live}
+    first = data["ticks"][0] if data["ticks"] else {"tick": 0, "status": [STATUSES.index("INVALID")] * len(log.nodes),
+                                                     "message": [""] * len(log.nodes)}
     title = f"{data['sequence']} — funnels view"
     fill = {
         "head": HEAD, "title": html.escape(title), "heading": html.escape(str(data["sequence"])),
-        "tree": _tree_html(log.nodes, first), "summary": _checked_summary(log, log_name),
+        "tree": _tree_html(log.nodes, first),
+        "summary": _checked_summary(log, log_name) if log.end or not live else "<p>The run is going on.</p>",
         "colours": "\n".join(f"[data-status={s}] {{ --status: {SHADES[STATUS_COLOURS[s]]}; }}" for s in STATUSES),
-        "last": str(data["ticks"][-1]["tick"]), "first": str(first["tick"]),
+        "last": str(data["ticks"][-1]["tick"] if data["ticks"] else 0), "first": str(first["tick"]),
         "data": json.dumps(data, separators=(",", ":"), ensure_ascii=False).replace("</", "<\\/"),
     }
     # one pass, so that nothing filled in (a node's name, a message) is itself read as a slot
@@ -198,6 +204,11 @@ def _tree_html(nodes: list[dict[str, Any]], tick: dict[str, Any]) -> str:
             f'</span><span class="message">{" — " + html.escape(message) if message and status != "INVALID" else ""}'
             '</span></div>')
     return "\n".join(rows)
+
+
+def summary_html(log: RunLog) -> str:
+    """The summary as the page shows it (the live page fetches it once the run has ended)."""
+    return _checked_summary(log, "live run")
 
 
 def _checked_summary(log: RunLog, log_name: str) -> str:

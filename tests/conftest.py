@@ -27,3 +27,18 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     for item in items:
         if "calibration_cache" in getattr(item, "fixturenames", ()):
             item.add_marker(pytest.mark.sim)
+
+
+@pytest.fixture
+def browser():
+    """Headless Chromium, or a skip saying what is missing; in CI (`.ci/run` installs it) a failure instead."""
+    from funnels.browser import BrowserMissing, headless_chromium
+
+    try:
+        driver = headless_chromium()
+    except BrowserMissing as missing:
+        if os.environ.get("CI"):
+            pytest.fail(f"CI must run the browser tests: {missing}")
+        pytest.skip(str(missing))
+    yield driver
+    driver.quit()

@@ -9,21 +9,19 @@ the fragment and the statuses with it.
 from __future__ import annotations
 
 import json
-import os
 import re
 import shutil
 from pathlib import Path
 
 import numpy as np
 import pytest
+from browsing import console_errors, inspected, page_statuses
 from PIL import Image
 
-from funnels.browser import BrowserMissing, headless_chromium
 from funnels.cli import main
 from funnels.tree.status import LOG_FORMAT, SYMBOLS, RunLog
 
 ROOT = Path(__file__).resolve().parents[1]
-STATUS_OF_SYMBOL = {symbol: status for status, symbol in SYMBOLS["unicode"].items()}
 
 
 def _run(tmp_path: Path, sequence: str, *extra: str, cache: Path | None = None) -> Path:
@@ -44,14 +42,6 @@ def _embedded(page: str) -> dict:
     found = re.search(r'<script type="application/json" id="run-data">(.*?)</script>', page, re.S)
     assert found, "the page holds its data"
     return json.loads(found.group(1).replace("<\\/", "</"))
-
-
-def _inspected(log: Path, tick: int, capsys) -> list[str]:
-    """Every node's status at `tick` as `funnels inspect --tick` prints it, in the tree's order."""
-    capsys.readouterr()
-    assert main(["inspect", str(log), "--tick", str(tick)]) == 0
-    lines = capsys.readouterr().out.splitlines()[1:1 + len(RunLog.read(log).nodes)]
-    return [STATUS_OF_SYMBOL[line.split()[0]] for line in lines]
 
 
 # ------------------------------------------------------------------------------ the page as data
@@ -192,27 +182,6 @@ def test_frames_of_another_run_or_no_gif_exit_2(linear_log, tmp_path, capsys):
 
 
 # ------------------------------------------------------------------------------ in a real browser
-@pytest.fixture
-def browser():
-    """Headless Chromium, or a skip saying what is missing; in CI (`.ci/run` installs it) a failure instead."""
-    try:
-        driver = headless_chromium()
-    except BrowserMissing as missing:
-        if os.environ.get("CI"):
-            pytest.fail(f"CI must run the browser tests: {missing}")
-        pytest.skip(str(missing))
-    yield driver
-    driver.quit()
-
-
-def _page_statuses(browser) -> list[str]:
-    return [e.get_attribute("data-status") for e in browser.find_elements("css selector", "#tree .node")]
-
-
-def _console_errors(browser) -> list[str]:
-    return [entry["message"] for entry in browser.get_log("browser") if entry["level"] == "SEVERE"]
-
-
 def _check_in_browser(browser, log: Path, ticks: list[int], capsys) -> None:
     """At each tick, opened by its fragment, every node's status is `inspect`'s; then the slider, moved by
     the keyboard, takes the fragment and the statuses to the next tick."""
@@ -224,7 +193,7 @@ def _check_in_browser(browser, log: Path, ticks: list[int], capsys) -> None:
     for tick in ticks:
         browser.get(f"{page.as_uri()}#tick={tick}")
         assert [e.get_attribute("data-node") for e in browser.find_elements("css selector", "#tree .node")] == nodes
-        assert _page_statuses(browser) == _inspected(log, tick, capsys), f"tick {tick}"
+        assert page_statuses(browser) == inspected(log, tick, capsys), f"tick {tick}"
         assert f"tick {tick} of" in browser.find_element("id", "where").text
     browser.get(f"{page.as_uri()}#tick={ticks[0]}")
     slider = browser.find_element("id", "slider")
@@ -232,8 +201,8 @@ def _check_in_browser(browser, log: Path, ticks: list[int], capsys) -> None:
     slider.send_keys(Keys.ARROW_RIGHT)
     moved = ticks[0] + 2
     assert browser.execute_script("return location.hash") == f"#tick={moved}"
-    assert _page_statuses(browser) == _inspected(log, moved, capsys)
-    assert _console_errors(browser) == []
+    assert page_statuses(browser) == inspected(log, moved, capsys)
+    assert console_errors(browser) == []
 
 
 def test_the_linear_demo_replays_in_chromium_as_inspect_shows_it(linear_log, browser, capsys):

@@ -62,6 +62,7 @@ class RunOptions:
     # called as each funnel finishes, before the plant moves on: (skill name, its controller, the rig); the
     # estimators experiment probes a reference J there (and rewinds the plant, so the run goes on unchanged)
     on_funnel_exit: Callable[[str, Any, Rig], None] | None = None
+    on_record: Callable[[dict[str, Any]], None] | None = None  # every log record as it is written (`--serve`)
 
 
 def memory_provenance(path: Path, memory: FunnelMemory | None) -> dict[str, Any]:
@@ -221,13 +222,16 @@ class _LogWriter:
     """JSON Lines, one record a line, kept in memory and written atomically when the run ends: a run
     stopped by anything (a second Ctrl-C included) leaves the previous log or none, never half a one."""
 
-    def __init__(self, path: Path | None):
+    def __init__(self, path: Path | None, on_record: Callable[[dict[str, Any]], None] | None = None):
         self._path = path
+        self._on_record = on_record
         self._lines: list[str] = []
 
     def write(self, record: dict[str, Any]) -> None:
         if self._path is not None:
             self._lines.append(json.dumps(record, separators=(",", ":")) + "\n")
+        if self._on_record is not None:  # `run --serve`: the live page follows the log as it is written
+            self._on_record(record)
 
     def close(self) -> None:
         if self._path is not None:
@@ -271,7 +275,7 @@ def _failed_before_the_tree(sequence: Sequence, options: RunOptions, wall_start:
               "demonstrations_recorded": [], "overrides": sequence.overrides, "skills": []}
     if sequence.head.expect is not None:
         report["verdict"] = judge(report, sequence.head.expect)
-    log = _LogWriter(options.log)
+    log = _LogWriter(options.log, options.on_record)
     log.write({"record": "tree", "format": LOG_FORMAT, "sequence": sequence.name, "seed": options.seed, "nodes": []})
     log.write({"record": "end", "status": status, "reason": reason, "ticks": 0, "summary": log_summary(report)})
     log.close()
@@ -299,7 +303,7 @@ def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -
     root = builder.build()
     ordered = ordered_nodes(root, builder.nodes)
     tree_record = [{"id": i.id, "name": i.name, "kind": i.kind, "depth": i.depth} for i, _ in ordered]
-    log = _LogWriter(options.log)
+    log = _LogWriter(options.log, options.on_record)
     funnels = {name: {"actuators": list(spec.actuators), "threshold": spec.threshold}
                for name, spec in sequence.skills.items() if isinstance(spec, FunnelSpec)}
     log.write({"record": "tree", "format": LOG_FORMAT, "sequence": sequence.name, "seed": options.seed,
