@@ -376,6 +376,10 @@ def cmd_plot(args: argparse.Namespace) -> int:
     except ValueError as error:
         print(f"funnels plot: {args.log}: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except (KeyError, IndexError, TypeError) as error:  # records each well formed, that do not fit together
+        print(f"funnels plot: {args.log}: its records do not fit together as funnels writes them "
+              f"({type(error).__name__}: {error})", file=sys.stderr)
+        return EXIT_BAD_INPUT
     print(json.dumps({"png": str(out), "funnels": drawn}))
     return EXIT_OK
 

@@ -92,7 +92,7 @@ def _funnel_series(log: RunLog) -> list[dict[str, Any]]:
     for name, ticks in funnel_ticks(log).items():
         dims = list(ticks[0]["deformation"])
         channels = actuation_channels(ticks, names, declared.get(name, {}).get("actuators"))
-        events = [{"tick": r["tick"], "time_s": times[r["tick"]], "kind": e["kind"], "detail": e["detail"] or ""}
+        events = [{"tick": r["tick"], "time_s": times[r["tick"]], "kind": e["kind"], "detail": e.get("detail") or ""}
                   for r in log.ticks for e in r["events"] if e["skill"] == name]
         out.append({"name": name, "threshold": ticks[0]["threshold"],
                     "ticks": [r["tick"] for r in ticks], "time_s": [r["time_s"] for r in ticks],
@@ -184,7 +184,11 @@ def write_replay(log: RunLog, out: Path, frames: list[dict[str, Any]] | None = N
                  log_name: str = "") -> int:
     """Writes the page to `out` atomically (a page the user did not name replaces only a page of ours); returns
     its size in bytes."""
-    page = replay_page(log, frames, log_name)
+    try:
+        page = replay_page(log, frames, log_name)
+    except (KeyError, IndexError, TypeError) as error:  # records each well formed, that do not fit together
+        raise ReplayError(f"{log_name}: its records do not fit together as funnels writes them "
+                          f"({type(error).__name__}: {error})") from None
     atomic_write_text(out, page, None if named else page_of_ours, "replay page")
     return len(page.encode())
 

@@ -119,6 +119,12 @@ def _unknown_node(lines: list[str]) -> list[str]:
     return [*lines[:3], json.dumps(tick) + "\n", *lines[4:]]
 
 
+def _short_actuation(lines: list[str]) -> list[str]:
+    tick = json.loads(lines[1])
+    tick["actuation"] = tick["actuation"][:-1]
+    return [lines[0], json.dumps(tick) + "\n", *lines[2:]]
+
+
 def _newer_format(lines: list[str]) -> list[str]:
     tree = json.loads(lines[0])
     tree["format"] = LOG_FORMAT + 1
@@ -131,6 +137,7 @@ def _newer_format(lines: list[str]) -> list[str]:
     (_swap_ticks, 3, "ticks only go forward"),
     (_cut_mid_line, 6, "not a JSON record"),
     (_unknown_node, 4, "not in the tree record"),
+    (_short_actuation, 2, "1 actuation values for the tree record's 2 actuators"),
     (lambda lines: [lines[1], *lines], 1, "before the tree record"),
     (lambda lines: [*lines, lines[1]], None, "after the end record"),
     (lambda lines: [b"\xff\xfe junk\n".decode("latin-1"), *lines], 1, "not a JSON record"),
@@ -278,7 +285,8 @@ FIELDS = [["tick"], ["time_s"], ["nodes"], ["nodes", 0], ["nodes", 0, "status"],
           ["summary", "skills", 0, "name"], ["summary", "skills", 0, "jacobians_probed"],
           ["summary", "skills", 0, "object_delta"], ["summary", "sim_time_s"], ["summary", "skills"],
           ["frames", "ticks"], ["status"], ["reason"], ["nodes", 0, "depth"], ["nodes", 0, "name"], ["funnels"],
-          ["actuators"], ["format"]]
+          ["actuators"], ["format"], ["events", 0, "detail"], ["actuators", 0], ["funnels", "reach", "actuators"],
+          ["exits", 0, "target"], ["measure"]]
 
 
 @pytest.mark.parametrize("command", ["view", "plot", "inspect"])

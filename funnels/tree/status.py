@@ -98,7 +98,7 @@ class RunLog:
                 problem = malformed(record)
                 if problem:
                     raise ValueError(f"{path}:{number}: {problem}")
-                problem = _out_of_place(record, kind, nodes, ids, ticks, end)
+                problem = _out_of_place(record, kind, nodes, ids, ticks, end, tree)
                 if problem:
                     raise ValueError(f"{path}:{number}: {problem}")
                 if kind == "tree":
@@ -120,7 +120,7 @@ class RunLog:
 
 
 def _out_of_place(record: dict[str, Any], kind: str, nodes: list[dict[str, Any]] | None, ids: set[str],
-                  ticks: list[dict[str, Any]], end: dict[str, Any] | None) -> str:
+                  ticks: list[dict[str, Any]], end: dict[str, Any] | None, tree: dict[str, Any]) -> str:
     """What makes a well-formed record wrong where it stands (a damaged or spliced log), or nothing."""
     if kind == "tree":
         version = record.get("format", 1)
@@ -141,6 +141,9 @@ def _out_of_place(record: dict[str, Any], kind: str, nodes: list[dict[str, Any]]
         unknown = sorted({n["id"] for n in record["nodes"]} - ids)
         if unknown:
             return f"node {unknown[0]!r} is not in the tree record"
+        named = tree.get("actuators")
+        if named is not None and len(record["actuation"]) != len(named):
+            return f"{len(record['actuation'])} actuation values for the tree record's {len(named)} actuators"
     return ""
 
 
