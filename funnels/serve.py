@@ -10,6 +10,7 @@ moved the slider back. Loopback only: the page shows a lab's run to the person r
 from __future__ import annotations
 
 import json
+import socket
 import sys
 import threading
 import time
@@ -86,7 +87,8 @@ class LiveServer:
     def __init__(self, live: LiveRun, host: str, port: int):
         self.live = live
         handler = type("Handler", (_Handler,), {"live": live})
-        self.server = _Server((host, port), handler)  # OSError (port in use) before the run starts
+        server = type("Server", (_Server,), {"address_family": socket.AF_INET6 if ":" in host else socket.AF_INET})
+        self.server = server((host, port), handler)  # OSError (port in use) before the run starts
         self.server.daemon_threads = True
         self.thread = threading.Thread(target=self.server.serve_forever, name="funnels-serve", daemon=True)
 

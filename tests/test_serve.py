@@ -37,12 +37,17 @@ def served():
     server.close(linger_s=0.0)
 
 
-def test_serve_takes_a_loopback_host_and_port_only():
+def test_serve_takes_a_loopback_host_and_port_only_ipv6_included():
     assert parse_address("127.0.0.1:8765") == ("127.0.0.1", 8765)
     assert parse_address("[::1]:9000") == ("::1", 9000)
     for bad in ("0.0.0.0:8765", "192.168.1.5:80", "example.org:80", "127.0.0.1", "127.0.0.1:http", "localhost:70000"):
         with pytest.raises(ServeAddressError):
             parse_address(bad)
+    server = LiveServer(LiveRun(), "::1", 0).start()
+    try:
+        assert server.url.startswith("http://[::1]:") and "<!DOCTYPE html>" in _get(server.url)
+    finally:
+        server.close(linger_s=0.0)
 
 
 def test_the_live_page_and_its_data_follow_the_records_as_they_come(served):
