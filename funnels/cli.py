@@ -248,10 +248,6 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     from funnels.experiments import check_overrides, chosen, run_experiment, run_table_sliding, the_funnel, variations
     from funnels.tree.schema import FunnelSpec
 
-    if args.set and args.name == "table-sliding":
-        print("funnels experiment table-sliding: --set is not taken (it runs two files and three objects)",
-              file=sys.stderr)
-        return EXIT_BAD_INPUT
     if args.cluster is not None:
         if args.name in ("table-sliding", "estimators"):
             print(f"funnels experiment {args.name}: --cluster is not taken (use --workers)", file=sys.stderr)
@@ -269,12 +265,17 @@ def cmd_experiment(args: argparse.Namespace) -> int:
               "inclination or disabled)", file=sys.stderr)
         return EXIT_BAD_INPUT
     if args.name == "table-sliding":
-        load_sequence(args.file)
+        overrides = tuple(args.set or ())
+        load_sequence(args.file, overrides)  # bad input, overrides included, exits 2 before anything runs
         baseline = args.baseline or Path(args.file).with_name(Path(args.file).stem + "_open_loop.yaml")
-        load_sequence(baseline)
+        load_sequence(baseline, overrides)
         out = args.out or Path("experiments") / args.name
-        rows = run_table_sliding(Path(args.file), Path(baseline), out, args.workers or os.cpu_count() or 1,
-                                 args.seed, args.cache)
+        try:
+            rows = run_table_sliding(Path(args.file), Path(baseline), out, args.workers or os.cpu_count() or 1,
+                                     args.seed, args.cache, overrides)
+        except ValueError as error:
+            print(f"funnels experiment table-sliding: {error}", file=sys.stderr)
+            return EXIT_BAD_INPUT
         print(json.dumps({"experiment": args.name, "runs": [
             {k: r[k] for k in ("sequence", "object", "status")} for r in rows],
             "csv": str(out / "table-sliding.csv"), "plot": str(out / "table-sliding.png")}))

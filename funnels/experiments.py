@@ -525,11 +525,11 @@ def _span(rows: list[dict[str, Any]], key: str, fmt: str = "{:.0f}") -> str:
 
 # ------------------------------------------------------------------------------------ table sliding
 
-def _slide_job(job: tuple[str, str, int, str | None, str, bool]) -> dict[str, Any]:
-    file, obj, seed, cache, memory, feedback = job
-    sequence = load_sequence(Path(file), [f"scene.object={obj}",
+def _slide_job(job: tuple[str, str, int, str | None, str, bool, tuple[str, ...]]) -> dict[str, Any]:
+    file, obj, seed, cache, memory, feedback, overrides = job
+    sequence = load_sequence(Path(file), [*overrides, f"scene.object={obj}",
                                           *(f"skills.{n}.memory={memory}" for n, s in
-                                            load_sequence(Path(file)).skills.items()
+                                            load_sequence(Path(file), overrides).skills.items()
                                             if isinstance(s, FunnelSpec) and s.target_from is None)])
     report = _run_sequence(sequence, RunOptions(seed=seed, cache_dir=Path(cache) if cache else None, frozen=True,
                                                echo=lambda line: None))
@@ -541,12 +541,15 @@ def _slide_job(job: tuple[str, str, int, str | None, str, bool]) -> dict[str, An
 
 
 def run_table_sliding(file: Path, baseline: Path, out: Path, workers: int, seed: int = 0,
-                      cache_dir: Path | None = None) -> list[dict[str, Any]]:
-    """Each object with the feedback (FILE) and without (the baseline), a CSV and Fig. 7's force plot."""
+                      cache_dir: Path | None = None, overrides: tuple[str, ...] = ()) -> list[dict[str, Any]]:
+    """Each object with the feedback (FILE) and without (the baseline), a CSV and Fig. 7's force plot;
+    `overrides` (`--set`, e.g. scene.hand=v5) change both files alike, but not the object, which it varies."""
+    if any(o.split("=", 1)[0].strip() == "scene.object" for o in overrides):
+        raise ValueError("--set scene.object: the experiment slides each object in turn; leave it out")
     check_outputs("table-sliding", out)
     out.mkdir(parents=True, exist_ok=True)
     jobs = [(str(f), obj, seed, str(cache_dir) if cache_dir else None, str((out / f"memory-{k}-{obj}.npz").resolve()),
-             f == file) for k, f in enumerate((file, baseline)) for obj in SLIDE_OBJECTS]
+             f == file, overrides) for k, f in enumerate((file, baseline)) for obj in SLIDE_OBJECTS]
     rows = map_jobs(_slide_job, jobs, workers)
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")

@@ -41,6 +41,10 @@ SEED_EFFECT = ("seed 0 is the scene as written; any other seed moves the object'
                "drawn from the seed) and seeds the sensor noise")
 
 
+HandName = Literal[tuple(HANDS)]  # type: ignore[valid-type]  # the registry's names, as an enum
+HAND_HELP = "the simulated hand (docs/hand.md): " + "; ".join(f"{v.name}, {v.summary}" for v in HANDS.values())
+
+
 class CubeScene(SceneBase):
     """`cube`: the simulated RBO Hand 3 holding a cube."""
 
@@ -58,9 +62,7 @@ class CubeScene(SceneBase):
                                             "fingertips")
     initial_actuation: dict[str, Fraction] | None = Field(None, description="the inflation the grasp is formed "
                                                           "with (default: the grasp's own)")
-    hand: Literal[tuple(HANDS)] = Field(  # type: ignore[valid-type]  # the registry's names, as an enum
-        DEFAULT_HAND_NAME, description="the simulated hand (docs/hand.md): "
-        + "; ".join(f"{v.name}, {v.summary}" for v in HANDS.values()))
+    hand: HandName = Field(DEFAULT_HAND_NAME, description=HAND_HELP)
 
 
 class TableScene(SceneBase):
@@ -71,6 +73,7 @@ class TableScene(SceneBase):
     sensor_noise_std: float = Field(0.0, ge=0.0, le=0.01, description="Gaussian noise on every sensor (rad)")
     start_jitter_m: float = Field(0.002, ge=0.0, le=0.01, description="seeds other than 0 move the object's "
                                   "start by up to this much")
+    hand: HandName = Field(DEFAULT_HAND_NAME, description=HAND_HELP)
 
 
 def seeded_offset(seed: int, jitter_m: float) -> np.ndarray:
@@ -302,7 +305,7 @@ class TableTask(Task):
         return "SUCCESS", f"{reason}; the fingers press the object with {pressed:.2f} N"
 
     def names(self, scene: TableScene) -> PlantNames:
-        return _hand_names(arm=True)
+        return _hand_names(arm=True, hand=HANDS[scene.hand].spec)
 
     def check(self, scene: TableScene, skills: Any, names: PlantNames) -> list[tuple[tuple[Any, ...], str]]:
         return _unknown_actuators(scene.disabled_actuators, ("scene", "disabled_actuators"), names)
@@ -312,8 +315,9 @@ class TableTask(Task):
         from hand.render import render_world
         from hand.table import TableScene as Simulation
 
-        free = calibrate_hand(cache_dir=cache_dir, show_progress=show_progress)
-        sim = Simulation(scene.object, seed=seed, sensor_noise_std=scene.sensor_noise_std,
+        spec = HANDS[scene.hand].spec
+        free = calibrate_hand(spec, cache_dir=cache_dir, show_progress=show_progress)
+        sim = Simulation(scene.object, spec=spec, seed=seed, sensor_noise_std=scene.sensor_noise_std,
                          object_offset_m=seeded_offset(seed, scene.start_jitter_m)[:2])
         for name in scene.disabled_actuators:
             sim.disable(name)

@@ -213,3 +213,14 @@ def test_the_summary_counts_the_controllers_false_successes_and_the_moves_it_fai
     assert table.startswith("**object-size**: 1/4 succeeded.")
     assert "The controller said SUCCESS 2 times; 1 of them false" in table
     assert "It failed 1 times with the cube moved as demonstrated." in table
+
+
+def test_table_sliding_takes_a_set_for_both_files_but_not_the_object_it_varies(tmp_path, capsys):
+    from funnels.cli import main
+
+    file = ROOT / "sequences" / "table_sliding.yaml"
+    assert main(["experiment", "table-sliding", str(file), "--set", "scene.object=low", "--out", str(tmp_path)]) == 2
+    assert "--set scene.object" in capsys.readouterr().err
+    assert main(["experiment", "table-sliding", str(file), "--set", "scene.hand=v9", "--out", str(tmp_path)]) == 2
+    assert "scene.hand" in capsys.readouterr().err  # checked in both files before anything runs
+    assert not list(tmp_path.iterdir())

@@ -63,11 +63,11 @@ def test_the_sweeps_judge_a_slide_by_its_force_band_as_fig_7_does(runs):
         assert status == "FAILURE" and "± 1 N" in reason, (obj, reason)
 
 
-def _slide_report(seed: int, cache: Path, tmp: Path) -> dict:
+def _slide_report(seed: int, cache: Path, tmp: Path, overrides: tuple[str, ...] = ()) -> dict:
     from funnels.tree.executor import RunOptions, run_sequence
     from funnels.tree.loader import load_sequence
 
-    memories = [f"skills.press.memory={tmp}/press.npz"]
+    memories = [f"skills.press.memory={tmp}/press.npz", *overrides]
     sequence = load_sequence(ROOT / "sequences" / "table_sliding.yaml", memories)
     report = run_sequence(sequence, RunOptions(seed=seed, cache_dir=cache, fresh=True, frozen=True,
                                                echo=lambda line: None))
@@ -88,3 +88,12 @@ def test_seeded_offsets_are_zero_for_seed_0_bounded_and_reproducible():
     offsets = np.array([seeded_offset(s, 0.002) for s in range(1, 50)])
     assert np.abs(offsets).max() <= 0.002 and offsets[:, :2].std() > 0.0005
     assert seeded_offset(7, 0.002).tolist() == seeded_offset(7, 0.002).tolist()
+
+
+def test_on_hand_v5_the_slide_keeps_the_force_in_its_band_too(calibration_cache, tmp_path):
+    """The reconfiguration's hand (side chambers, softer pads) slides as v3 does: the table scene takes `hand`."""
+    from hand.tasks import judge_slide
+
+    report = _slide_report(0, calibration_cache, tmp_path, ("scene.hand=v5",))
+    assert judge_slide(report["slide"])[0] == "SUCCESS"
+    assert report["slide"]["distance_m"] >= 0.45 and report["slide"]["contact_lost_ticks"] == 0
