@@ -13,6 +13,7 @@ import os
 import shutil
 import subprocess
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 from funnels.deformation import ModelFileError
@@ -368,38 +369,49 @@ def cmd_inspect(args: argparse.Namespace) -> int:
 def cmd_plot(args: argparse.Namespace) -> int:
     from funnels.plotting import plot_run
 
-    log = _read_log(args)
-    if log is None:
-        return EXIT_BAD_INPUT
-    out = args.out or args.log.with_suffix(".png")
-    try:
-        drawn = plot_run(log, out, args.width, named=args.out is not None)
-    except ValueError as error:
-        print(f"funnels plot: {args.log}: {error}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except (KeyError, IndexError, TypeError) as error:  # records each well formed, that do not fit together
-        print(f"funnels plot: {args.log}: its records do not fit together as funnels writes them "
-              f"({type(error).__name__}: {error})", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    print(json.dumps({"png": str(out), "funnels": drawn}))
-    return EXIT_OK
+    def draw(log: RunLog, out: Path) -> dict:
+        try:
+            return {"png": str(out), "funnels": plot_run(log, out, args.width, named=args.out is not None)}
+        except ValueError as error:
+            raise _Unreadable(f"{args.log}: {error}") from None
+        except (KeyError, IndexError, TypeError) as error:  # records each well formed, that do not fit together
+            raise _Unreadable(f"{args.log}: its records do not fit together as funnels writes them "
+                              f"({type(error).__name__}: {error})") from None
+
+    return _from_log(args, ".png", draw)
 
 
 def cmd_view(args: argparse.Namespace) -> int:
     from funnels.replay import ReplayError, frames_path, load_frames, write_replay
 
+    def page(log: RunLog, out: Path) -> dict:
+        try:
+            gif = None if args.no_frames else frames_path(log, args.log, args.frames)
+            frames = load_frames(gif, log) if gif is not None else []
+            size = write_replay(log, out, frames, named=args.out is not None, log_name=str(args.log))
+        except ReplayError as error:
+            raise _Unreadable(str(error)) from None
+        return {"html": str(out), "bytes": size, "ticks": len(log.ticks), "frames": len(frames)}
+
+    return _from_log(args, ".html", page)
+
+
+class _Unreadable(Exception):
+    """What a command that draws a log cannot draw, and why (the file, and its line where known)."""
+
+
+def _from_log(args: argparse.Namespace, suffix: str, make: Callable[[RunLog, Path], dict]) -> int:
+    """`plot` and `view`: read the log, make its output (default: the log's name with `suffix`), print what was
+    made as one JSON line; a log that cannot be read or drawn is bad input, named, exit 2."""
     log = _read_log(args)
     if log is None:
         return EXIT_BAD_INPUT
-    out = args.out or args.log.with_suffix(".html")
     try:
-        gif = None if args.no_frames else frames_path(log, args.log, args.frames)
-        frames = load_frames(gif, log) if gif is not None else []
-        size = write_replay(log, out, frames, named=args.out is not None, log_name=str(args.log))
-    except ReplayError as error:
-        print(f"funnels view: {error}", file=sys.stderr)
+        made = make(log, args.out or args.log.with_suffix(suffix))
+    except _Unreadable as error:
+        print(f"funnels {args.command}: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    print(json.dumps({"html": str(out), "bytes": size, "ticks": len(log.ticks), "frames": len(frames)}))
+    print(json.dumps(made))
     return EXIT_OK
 
 
