@@ -88,7 +88,7 @@ def test_experiment_cli_refuses_a_set_it_would_ignore_or_overwrite(capsys):
     from funnels.cli import main
 
     assert main(["experiment", "table-sliding", str(ROOT / "sequences" / "table_sliding.yaml"),
-                 "--set", "control.rate_hz=10"]) == 2
+                 "--set", "scene.object=tall"]) == 2  # the object is what it varies
     assert main(["experiment", "object-size", str(ROOT / "sequences" / "shift.yaml"),
                  "--set", "scene.cube_width_m=0.05"]) == 2
     assert "sets scene.cube_width_m itself" in capsys.readouterr().err
