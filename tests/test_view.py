@@ -16,6 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 from browsing import console_errors, inspected, page_statuses
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from PIL import Image
 
 from funnels.cli import main
@@ -319,3 +321,29 @@ def test_any_field_removed_or_spoilt_is_refused_by_line_or_still_replays(linear_
                 if command != "inspect":
                     assert page.exists() == (code == 0), (index, path, spoil)
     assert tried > 60
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(cuts=st.lists(st.tuples(st.integers(0, 10**6), st.integers(0, 40), st.sampled_from(["", "x", "\n", "{", "\"",
+                                                                                         "0", "-1", "null", "[]"])),
+                     min_size=1, max_size=4))
+def test_a_log_damaged_anywhere_still_replays_or_exits_2_naming_it(golden_log, tmp_path_factory, capsys, cuts):
+    """Held-out damage of any kind (bytes cut out or replaced anywhere): `view` writes a page or exits 2 naming
+    the file, and never raises."""
+    text = golden_log
+    for at, length, put in cuts:
+        at %= len(text)
+        text = text[:at] + put + text[at + length:]
+    folder = tmp_path_factory.mktemp("damaged")
+    log = folder / "run.jsonl"
+    log.write_text(text)
+    capsys.readouterr()
+    code = main(["view", str(log), "--no-frames"])
+    err = capsys.readouterr().err
+    assert code in (0, 2) and (code == 0 or str(log) in err), err
+    assert (folder / "run.html").exists() == (code == 0)
+
+
+@pytest.fixture(scope="module")
+def golden_log() -> str:
+    return (ROOT / "tests" / "data" / "golden" / "linear_demo.jsonl").read_text()
