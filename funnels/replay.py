@@ -18,6 +18,7 @@ import base64
 import html
 import io
 import json
+import math
 import re
 from pathlib import Path
 from typing import Any
@@ -57,6 +58,18 @@ def replay_data(log: RunLog, frames: list[dict[str, Any]]) -> dict[str, Any]:
             "nodes": log.nodes, "statuses": STATUSES, "symbols": [SYMBOLS["unicode"][s] for s in STATUSES],
             "ticks": ticks, "funnels": _funnel_series(log), "run": _run_series(log), "end": log.end,
             "frames": frames}
+
+
+def finite(value: Any) -> Any:
+    """The data with every NaN and infinity as None (null): JSON has no NaN, and the page's JSON.parse would fail
+    on one (a log may hold them: Python's json writes and reads NaN)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: finite(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [finite(v) for v in value]
+    return value
 
 
 def _run_series(log: RunLog) -> dict[str, Any]:
@@ -174,7 +187,8 @@ def replay_page(log: RunLog, frames: list[dict[str, Any]] | None = None, log_nam
         "summary": _checked_summary(log, log_name) if log.end or not live else "<p>The run is going on.</p>",
         "colours": "\n".join(f"[data-status={s}] {{ --status: {SHADES[STATUS_COLOURS[s]]}; }}" for s in STATUSES),
         "last": str(data["ticks"][-1]["tick"] if data["ticks"] else 0), "first": str(first["tick"]),
-        "data": json.dumps(data, separators=(",", ":"), ensure_ascii=False).replace("</", "<\\/"),
+        "data": json.dumps(finite(data), separators=(",", ":"), ensure_ascii=False,
+                           allow_nan=False).replace("</", "<\\/"),
     }
     # one pass, so that nothing filled in (a node's name, a message) is itself read as a slot
     return re.sub(r"\{\{(\w+)\}\}", lambda slot: fill[slot.group(1)], TEMPLATE.read_text(encoding="utf-8"))

@@ -17,7 +17,7 @@ import time
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from typing import Any
 
-from funnels.replay import replay_data, replay_page, summary_html
+from funnels.replay import finite, replay_data, replay_page, summary_html
 from funnels.tree.status import LOG_FORMAT, RunLog
 
 LOOPBACK = ("127.0.0.1", "::1", "localhost")
@@ -120,7 +120,7 @@ class _Handler(BaseHTTPRequestHandler):
         elif path == "/data.json":  # the page's data, and its summary once the run has ended
             log = self.live.log()
             data = {**replay_data(log, []), "summary_html": summary_html(log) if log.end else ""}
-            self._send("application/json", json.dumps(data, separators=(",", ":")))
+            self._send("application/json", json.dumps(finite(data), separators=(",", ":"), allow_nan=False))
         elif path == "/events":
             self._events()
         else:

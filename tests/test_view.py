@@ -347,3 +347,20 @@ def test_a_log_damaged_anywhere_still_replays_or_exits_2_naming_it(golden_log, t
 @pytest.fixture(scope="module")
 def golden_log() -> str:
     return (ROOT / "tests" / "data" / "golden" / "linear_demo.jsonl").read_text()
+
+
+def test_a_log_holding_nan_and_infinity_replays_in_chromium_without_an_error(linear_log, browser, capsys):
+    """Python's json writes NaN and Infinity, JSON has neither: the page holds them as null and draws around them."""
+    lines = [json.loads(line) for line in linear_log.read_text().splitlines()]
+    with_error = next(i for i, r in enumerate(lines) if "error" in r)
+    lines[with_error]["error"] = float("nan")
+    lines[with_error + 1]["actuation"][0] = float("inf")
+    lines[with_error + 2]["time_s"] = float("inf")
+    log = linear_log.with_name("odd.jsonl")
+    log.write_text("".join(json.dumps(r) + "\n" for r in lines))
+    assert main(["view", str(log)]) == 0
+    tick = lines[with_error]["tick"]
+    browser.get(f"{log.with_suffix('.html').as_uri()}#tick={tick}")
+    assert page_statuses(browser) == inspected(log, tick, capsys)
+    assert "error — / threshold" in browser.find_element("id", "funnel-now").text
+    assert console_errors(browser) == []
