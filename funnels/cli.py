@@ -164,9 +164,11 @@ def cmd_run(args: argparse.Namespace) -> int:
 
         try:
             server = LiveServer(LiveRun(), *parse_address(args.serve)).start()
-        except (ServeAddressError, OSError) as error:
-            print(f"funnels run: {error if isinstance(error, ServeAddressError) else f'--serve {args.serve}: {error}'}",
-                  file=sys.stderr)
+        except ServeAddressError as error:
+            print(f"funnels run: {error}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        except OSError as error:  # the port is in use, or not ours to bind
+            print(f"funnels run: --serve {args.serve}: {error}", file=sys.stderr)
             return EXIT_BAD_INPUT
         print(f"funnels run: the run, live, at {server.url} (until it ends)", file=sys.stderr, flush=True)
     try:

@@ -23,7 +23,6 @@ from funnels.experiments import (
     ESTIMATOR_FIELDS,
     START_OFFSET_M,
     Variation,
-    _judged_skill,
     _run_sequence,
     _write,
     check_outputs,
@@ -59,7 +58,7 @@ def _job(job: tuple[str, str, int, str | None, str, tuple[str, ...], str]) -> li
                                                echo=lambda line: None, on_funnel_exit=exits))
     rows = []
     for skill in (s for s in report["skills"] if s["name"] in funnels):
-        status, reason = _judged_skill(sequence, skill, report)
+        status, reason = sequence.task.judge_skill(sequence, skill, report)
         delta = skill.get("object_delta") or {}
         t = delta.get("translation_m", [float("nan")] * 3)
         angles = exits.angles.get(skill["name"], {})

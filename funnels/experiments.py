@@ -441,7 +441,7 @@ def _robust_job(job: tuple[str, int, str | None, str, tuple[str, ...]]) -> list[
                                                echo=lambda line: None))
     rows = []
     skills = report["skills"] or [{"name": "-", "status": report["status"], "reason": report["reason"]}]
-    verdicts = [_judged_skill(sequence, skill, report) for skill in skills]
+    verdicts = [sequence.task.judge_skill(sequence, skill, report) for skill in skills]
     outcome = report.get("verdict", report)  # the file's expectations of the object, if it has any
     run_status, run_reason = outcome["status"], outcome["reason"]
     if run_status == "SUCCESS" and any(status != "SUCCESS" for status, _ in verdicts):
@@ -458,11 +458,6 @@ def _robust_job(job: tuple[str, int, str | None, str, tuple[str, ...]]) -> list[
                      "turn_deg": delta.get("yaw_deg", float("nan")), "tilt_deg": delta.get("tilt_deg", float("nan")),
                      "reason": reason, "run_reason": run_reason})
     return rows
-
-
-def _judged_skill(sequence: Any, skill: dict[str, Any], report: dict[str, Any]) -> tuple[str, str]:
-    """A skill's verdict in a sweep: the task's, by the object (`Task.judge_skill`)."""
-    return sequence.task.judge_skill(sequence, skill, report)
 
 
 def _robust_error_row(error: JobError, seed: int) -> dict[str, Any]:
@@ -497,7 +492,7 @@ def run_robustness(file: Path, out: Path, seeds: int, workers: int, cache_dir: P
 
 
 def runs_succeeded(rows: list[dict[str, Any]]) -> int:
-    """How many seeds of a sweep succeeded whole (judged by the object, `_judged_skill`)."""
+    """How many seeds of a sweep succeeded whole (judged by the object, `Task.judge_skill`)."""
     return len({r["seed"] for r in rows if r["run_status"] == "SUCCESS"})
 
 

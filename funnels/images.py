@@ -4,17 +4,28 @@ each tagged as ours (`funnels.files.SOFTWARE`) so that a later write knows it ma
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont, PngImagePlugin
 
 from funnels.files import SOFTWARE, atomic_write
 
+T = TypeVar("T")
+
 
 def png_tag() -> PngImagePlugin.PngInfo:
     info = PngImagePlugin.PngInfo()
     info.add_text("Software", SOFTWARE)
     return info
+
+
+MAX_FRAMES = 150  # a recorded run keeps at most this many frames: every k-th tick's, from the first
+
+
+def kept_frames(items: list[T]) -> list[T]:
+    """Of one item a tick (frames, or their ticks), those a recorded run keeps: every k-th, at most MAX_FRAMES."""
+    return items[:: max(1, len(items) // MAX_FRAMES)]
 
 
 def save_png(image: np.ndarray, path: str | Path) -> None:

@@ -234,4 +234,3 @@ def deformation_jacobian(ds_da: np.ndarray, free_jacobian: np.ndarray, columns: 
         if moved[k]:
             J[:, i] = ds_da[:, k] - free_jacobian[:, i]
     return J
-

@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from funnels.files import SOFTWARE, atomic_write_text, starts_with
+from funnels.images import kept_frames
 from funnels.plotting import actuation_channels, funnel_ticks
 from funnels.tree.status import LOG_FORMAT, STATUS_COLOURS, SYMBOLS, RunLog
 
@@ -152,8 +153,7 @@ def load_frames(gif: Path, log: RunLog) -> list[dict[str, Any]]:
     recorded = (log.end or {}).get("frames", {}).get("ticks")
     ticks = [r["tick"] for r in log.ticks]
     if recorded is None:
-        every = max(1, len(ticks) // 150)
-        recorded = ticks[::every]
+        recorded = kept_frames(ticks)
     if len(recorded) != len(pictures):
         raise ReplayError(f"{gif}: {len(pictures)} frames, but the log's run recorded {len(recorded)}: "
                           "the GIF is of another run")

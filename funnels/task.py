@@ -27,7 +27,9 @@ from scipy.spatial.transform import Rotation
 
 from funnels.controller import Deformation
 from funnels.deformation import Normaliser
+from funnels.geometry import ObjectMotion
 from funnels.plant import Plant
+from funnels.verdict import judged_by_the_object
 
 if TYPE_CHECKING:
     from funnels.tree.schema import Demo
@@ -61,7 +63,8 @@ class Rig:
     frame: Callable[[int, int], np.ndarray] | None = None  # an RGB frame (width, height); None: cannot render
     finger_rows: dict[str, list[int]] = field(default_factory=dict)
     clock: int = 0  # the executor's tick, for the records leaves keep
-    measure: Callable[[], dict[str, float]] | None = None  # what the log records every tick (forces, positions)
+    # what the log records every tick (forces, positions); default, where the object's pose is known: its motion
+    measure: Callable[[], dict[str, float]] | None = None
     observe: Callable[[dict[str, Any], frozenset[str]], None] | None = None  # every tick's record, running names
     summary: Callable[[], dict[str, Any]] | None = None  # what the task adds to the run's report
     empirical: Callable[[list[np.ndarray]], tuple[Normaliser, np.ndarray]] | None = None  # see normaliser_for
@@ -71,6 +74,8 @@ class Rig:
     rewind: Callable[[Any], None] | None = None  # back to a snapshot, which is then freed
 
     def __post_init__(self) -> None:
+        if self.measure is None and self.object_pose is not None:
+            self.measure = ObjectMotion(self.object_pose)
         sensors = tuple(self.plant.sensors)
         self.finger_rows = {f: [i for i, s in enumerate(sensors) if s.startswith(f + ".")] for f in fingers_of(sensors)}
 
@@ -150,8 +155,6 @@ class Task:
         """A skill's verdict in a sweep (robustness, estimators), by the object: (status, reason). By default an
         in-hand one: a funnel whose demonstration translated the object succeeded only if the object moved so in
         the hand (`funnels.verdict.judged_by_the_object`); a task whose skills do something else says how."""
-        from funnels.verdict import judged_by_the_object
-
         demo = getattr(sequence.skills.get(skill["name"]), "demo", None)
         return judged_by_the_object(skill["status"], skill.get("reason", ""), skill.get("object_delta"), demo)
 

@@ -19,7 +19,6 @@ from scipy.spatial.transform import Rotation
 
 from funnels.controller import Deformation
 from funnels.deformation import Normaliser
-from funnels.geometry import turn_figures_deg
 from funnels.names import did_you_mean
 from funnels.task import PlantNames, Rig, StartFields, Sweep, Task, fingers_of
 from funnels.tree.schema import Demo, Fraction, SceneBase
@@ -176,7 +175,7 @@ class CubeTask(Task):
                    empirical=empirical,
                    demonstrate=_demonstrator(sim, CUBE), object_pose=_pose_of(sim, CUBE),
                    true_contacts=lambda: sim.contacts(CUBE), frame=lambda w, h: render_frame(sim, w, h),
-                   measure=MotionTrace(_pose_of(sim, CUBE)), observe=drop.observe, summary=drop.summary,
+                   observe=drop.observe, summary=drop.summary,
                    snapshot=sim.snapshot, rewind=_rewinder(sim))
 
 
@@ -186,25 +185,6 @@ def _rewinder(sim: Any) -> Callable[[Any], None]:
         sim.forget(snapshot)
 
     return rewind
-
-
-class MotionTrace:
-    """The log's `measure` every tick: how the object has moved since the tree's first tick, in the palm frame
-    (mm along x, y, z; its turn about the palm normal and its tilt, in degrees, as the report's `object_delta`
-    gives them for a skill). What `funnels view` draws over the whole run: the truth is the object."""
-
-    def __init__(self, pose: Callable[[], tuple[np.ndarray, Rotation]]):
-        self.pose = pose
-        self.start: tuple[np.ndarray, Rotation] | None = None
-
-    def __call__(self) -> dict[str, float]:
-        position, rotation = self.pose()
-        self.start = self.start or (position, rotation)
-        moved = 1000.0 * (position - self.start[0])
-        turn, tilt = turn_figures_deg(self.start[1], rotation)
-        return {"object_x_mm": round(float(moved[0]), 3), "object_y_mm": round(float(moved[1]), 3),
-                "object_z_mm": round(float(moved[2]), 3), "object_turn_deg": round(turn, 2),
-                "object_tilt_deg": round(tilt, 2)}
 
 
 class DropStats:

@@ -29,7 +29,7 @@ from funnels.deformation import ModelFileError
 from funnels.demo import run_actuation_demo, target_from_demonstration
 from funnels.files import ForeignFileError, atomic_write_text, npz_of_kind, refuse_foreign
 from funnels.geometry import turn_figures_deg
-from funnels.images import annotate, save_gif
+from funnels.images import annotate, kept_frames, save_gif
 from funnels.memory import KIND as MEMORY_KIND
 from funnels.memory import FunnelMemory
 from funnels.plant import PlantFault
@@ -369,10 +369,9 @@ def _run(sequence: Sequence, options: RunOptions, rig: Rig, wall_start: float) -
         report["verdict"] = judge(report, sequence.head.expect)
     end: dict[str, Any] = {"record": "end", "status": status, "reason": reason, "ticks": tick,
                            "summary": log_summary(report)}
-    if options.record is not None and recorder.frames:  # at most 150 frames, every k-th tick's from the first
-        every = max(1, len(recorder.frames) // 150)
-        save_gif(recorder.frames[::every], options.record, fps=10)
-        end["frames"] = {"gif": str(options.record), "ticks": recorder.frame_ticks[::every]}
+    if options.record is not None and recorder.frames:
+        save_gif(kept_frames(recorder.frames), options.record, fps=10)
+        end["frames"] = {"gif": str(options.record), "ticks": kept_frames(recorder.frame_ticks)}
     log.write(end)
     log.close()
     if options.report is not None:

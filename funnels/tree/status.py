@@ -22,13 +22,13 @@ SYMBOLS = {
 }
 
 
-# The colours py_trees' `display.unicode_tree(show_status=True)` gives each status (a test holds
-# them to py_trees' own table); INTERRUPTED is ours.
 # The log's format. 2: the tree record says its format, ticks record each funnel's exit and the
 # Jacobians an online estimator refined ("updated" events), the end record the run's summary and its
 # frames. A log without `format` is format 1: `inspect` and `plot` read it, `view` needs format 2.
 LOG_FORMAT = 2
 
+# The colours py_trees' `display.unicode_tree(show_status=True)` gives each status (a test holds
+# them to py_trees' own table); INTERRUPTED is ours.
 STATUS_COLOURS = {"SUCCESS": "green", "FAILURE": "red", "INVALID": "yellow", "RUNNING": "blue",
                   "INTERRUPTED": "magenta"}
 
@@ -82,8 +82,8 @@ class RunLog:
     def read(cls, path: str | Path) -> RunLog:
         """The log at `path`; ValueError naming the file and line where it cannot be read (not JSON, not a
         record, a tick before the tree or out of order, a node the tree does not have, a newer format)."""
-        nodes: list[dict[str, Any]] | None = None
-        ticks, end, tree, ids, tree_line, end_line = [], None, {}, set(), 1, 0
+        tree: dict[str, Any] | None = None
+        ticks, end, tree_line, end_line = [], None, 1, 0
         if Path(path).exists() and not Path(path).is_file():  # a device or a pipe may never end a line
             raise ValueError(f"{path}: not a regular file (a run log is JSON lines written by `funnels run --log`)")
         with open(path, "rb") as f:
@@ -98,19 +98,18 @@ class RunLog:
                 problem = malformed(record)
                 if problem:
                     raise ValueError(f"{path}:{number}: {problem}")
-                problem = _out_of_place(record, kind, nodes, ids, ticks, end, tree)
+                problem = _out_of_place(record, kind, tree, ticks, end)
                 if problem:
                     raise ValueError(f"{path}:{number}: {problem}")
                 if kind == "tree":
-                    nodes, tree, tree_line = record["nodes"], record, number
-                    ids = {n["id"] for n in nodes}
+                    tree, tree_line = record, number
                 elif kind == "tick":
                     ticks.append(record)
                 elif kind == "end":
                     end, end_line = record, number
-        if nodes is None:
+        if tree is None:
             raise ValueError(f"{path}:1: not a funnels run log (no tree record)")
-        return cls(nodes, ticks, end, tree, tree.get("format", 1), tree_line, end_line)
+        return cls(tree["nodes"], ticks, end, tree, tree.get("format", 1), tree_line, end_line)
 
     def states_at(self, tick: int) -> dict[str, NodeState]:
         for record in self.ticks:
@@ -119,26 +118,27 @@ class RunLog:
         raise KeyError(tick)
 
 
-def _out_of_place(record: dict[str, Any], kind: str, nodes: list[dict[str, Any]] | None, ids: set[str],
-                  ticks: list[dict[str, Any]], end: dict[str, Any] | None, tree: dict[str, Any]) -> str:
-    """What makes a well-formed record wrong where it stands (a damaged or spliced log), or nothing."""
+def _out_of_place(record: dict[str, Any], kind: str, tree: dict[str, Any] | None, ticks: list[dict[str, Any]],
+                  end: dict[str, Any] | None) -> str:
+    """What makes a well-formed record wrong where it stands (a damaged or spliced log), given the tree record,
+    ticks and end record read before it, or nothing."""
     if kind == "tree":
         version = record.get("format", 1)
-        if nodes is not None:
+        if tree is not None:
             return "a second tree record (two logs in one file?)"
         if not isinstance(version, int) or isinstance(version, bool) or version < 1:
             return f"format {version!r} is not a log format (a whole number)"
         if version > LOG_FORMAT:
             return f"a log of format {version}, newer than this funnels reads ({LOG_FORMAT}): upgrade funnels"
         return ""
-    if nodes is None:
+    if tree is None:
         return f"a {kind} record before the tree record (a log starts with the tree)"
     if end is not None:
         return f"a {kind} record after the end record"
     if kind == "tick":
         if ticks and record["tick"] <= ticks[-1]["tick"]:
             return f"tick {record['tick']} after tick {ticks[-1]['tick']} (ticks only go forward)"
-        unknown = sorted({n["id"] for n in record["nodes"]} - ids)
+        unknown = sorted({n["id"] for n in record["nodes"]} - {n["id"] for n in tree["nodes"]})
         if unknown:
             return f"node {unknown[0]!r} is not in the tree record"
         named = tree.get("actuators")
